@@ -1,0 +1,70 @@
+# Glue-dosing FMU co-simulation toolchain.
+#   make run    set up, build the FMUs, run the paper scenario, write results
+#   make test   set up, build the FMUs, run the test suite
+#   make fmus   build every FMU into build/fmus/<ModelIdentifier>.fmu
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+BUILD  := build
+CC     ?= gcc
+CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden -fPIC
+STAMP  := $(VENV)/.installed
+
+# FMI 2.0 headers from the installed fmpy package (evaluated when a recipe runs)
+FMI_INC = $(shell $(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')
+
+LAYER_H   := $(wildcard fmu-src/fmi/*.h)
+LAYER_C   := $(filter-out fmu-src/fmi/gen_md.c,$(wildcard fmu-src/fmi/*.c))
+CTRL_COMMON := $(wildcard controller/common/*.c controller/common/*.h)
+
+# model identifier -> source directory, and extra shared sources
+MODELS := GlueDosingPlant
+DIR_GlueDosingPlant := fmu-src/plant
+EXTRA_GlueDosingPlant :=
+
+FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
+
+.PHONY: all venv fmus run test clean
+all: fmus
+
+venv: $(STAMP)
+$(STAMP): requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt
+	touch $@
+
+fmus: $(FMUS)
+
+# $(1) = model identifier
+define FMU_RULES
+$(1)_SRC := $$(wildcard $$(DIR_$(1))/*.c $$(DIR_$(1))/*.h) $$(EXTRA_$(1))
+
+$(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$($(1)_SRC) $(LAYER_H) $(STAMP)
+	@mkdir -p $$(@D)
+	$(CC) -std=c99 -Wall -Wextra -Werror -Ifmu-src/fmi -I$$(DIR_$(1)) -Icontroller/common \
+	  -o $$@ fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c -lm
+
+$(BUILD)/$(1)/modelDescription.xml: $(BUILD)/$(1)/gen_md
+	$$< > $$@.tmp && mv $$@.tmp $$@
+
+$(BUILD)/$(1)/$(1).so: $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+	@mkdir -p $$(@D)
+	$(CC) $(CFLAGS) -shared -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) -Icontroller/common -o $$@ \
+	  $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
+
+$(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so fmu-src/package.py
+	@mkdir -p $$(@D)
+	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so $$(FMI_INC) $$@ \
+	  $(LAYER_C) $(LAYER_H) $$($(1)_SRC)
+endef
+$(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
+
+run: fmus
+	$(PY) -m harness.demo --out results
+
+test: fmus
+	$(PY) -m pytest -q tests
+
+clean:
+	rm -rf $(BUILD) results

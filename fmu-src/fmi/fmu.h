@@ -1,0 +1,97 @@
+/* Shared FMI 2.0 layer: the instance, the call-sequence state machine and the
+ * hooks a model implements. A model is a config.h (identifier, variable
+ * declaration, ModelData) plus a model file with the five model_* functions.
+ * Nothing here is global and mutable: every instance owns all of its data. */
+#ifndef FMU_H
+#define FMU_H
+
+#include <stdbool.h>
+#include "fmi2Functions.h"
+#include "variables.h"
+#include "delay.h"
+
+/* Call-sequence states of the FMI 2.0 state machines (CS and ME share the bits). */
+enum {
+    FMU_INSTANTIATED = 1 << 0,
+    FMU_INIT         = 1 << 1,
+    FMU_STEP_DONE    = 1 << 2,   /* CS: stepComplete */
+    FMU_EVENT        = 1 << 3,   /* ME: event mode */
+    FMU_CONT         = 1 << 4,   /* ME: continuous-time mode */
+    FMU_TERMINATED   = 1 << 5,
+    FMU_ERROR        = 1 << 6,
+    FMU_FATAL        = 1 << 7
+};
+
+/* Plain data: everything an FMU state snapshot must restore (no pointers). */
+typedef struct {
+    int mode;
+    double time;
+    double start_time, stop_time;
+    bool stop_defined;
+    bool outputs_valid;          /* outputs/derivatives in v[] match states and inputs */
+    double v[FMU_NVARS];         /* every variable, indexed by value reference */
+    ModelData m;                 /* the model's own plain data (config.h) */
+} FmuData;
+
+#define FMU_MAGIC 0x474c5545u   /* marks a live instance */
+
+typedef struct FmuInstance {
+    unsigned magic;
+    FmuData d;
+    DelayLine delay;             /* transport-delay history (heap, serialized with d) */
+    fmi2Type type;
+    char *name;
+    fmi2CallbackFunctions cb;
+    bool logging_on;
+    unsigned categories;         /* bit mask of enabled log categories */
+} FmuInstance;
+
+/* ---- implemented by each model ------------------------------------------ */
+/* Validate parameters (and inputs) before initialization ends; log every
+ * offending parameter by name through fmu_error() and return fmi2Error. */
+fmi2Status model_check(FmuInstance *c);
+/* Derived constants and initial conditions, after model_check succeeded. */
+void model_initialize(FmuInstance *c);
+/* dx = f(t, x) with x, dx in state order (XI_*); inputs are read from c->d.v. */
+void model_derivatives(FmuInstance *c, double t, const double *x, double *dx);
+/* Outputs at c->d.time from the states and inputs in c->d.v. */
+void model_outputs(FmuInstance *c);
+/* End of an accepted integration step (CS sub-step, ME completed step);
+ * returns fmi2Error (after fmu_error) if the model cannot go on. */
+fmi2Status model_step_done(FmuInstance *c);
+
+/* ---- services of the layer ----------------------------------------------- */
+enum { FMU_LOG_EVENTS = 1, FMU_LOG_WARNING = 2, FMU_LOG_DISCARD = 4, FMU_LOG_ERROR = 8,
+       FMU_LOG_FATAL = 16, FMU_LOG_ALL = 31 };
+/* Errors and warnings always reach the logger; events only with debug logging on. */
+void fmu_log(FmuInstance *c, fmi2Status status, unsigned category, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+/* Log an error, move the instance to the error state, return fmi2Error. */
+fmi2Status fmu_error(FmuInstance *c, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+int fmu_log_category(const char *name);   /* bit of a category name, 0 if unknown */
+
+/* Outputs and state derivatives brought up to date (lazy: only when inputs,
+ * states or time changed since the last evaluation). */
+void fmu_update(FmuInstance *c);
+void fmu_get_states(const FmuInstance *c, double *x);
+void fmu_set_states(FmuInstance *c, const double *x);
+
+/* CS: integrate from the current time by h with classical RK4 sub-steps. */
+fmi2Status fmu_do_step(FmuInstance *c, double tc, double h);
+
+/* FMU state snapshots: a snapshot is its own serialization (one byte blob). */
+size_t fmu_snapshot_size(const FmuInstance *c);
+void fmu_snapshot_write(const FmuInstance *c, char *buf);
+fmi2Status fmu_snapshot_read(FmuInstance *c, const char *buf, size_t size);
+
+void *fmu_calloc(const FmuInstance *c, size_t n, size_t size);
+void fmu_free(const FmuInstance *c, void *p);
+
+#endif

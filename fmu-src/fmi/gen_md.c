@@ -1,0 +1,201 @@
+/* Build-time generator: prints modelDescription.xml from the model's variable
+ * declaration (the same table the FMU binary is compiled from). Fails the build
+ * on an unknown unit or an unresolvable dependency. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "variables.h"
+
+typedef struct { const char *name; int kg, m, s, rad; double factor; } Unit;
+
+/* SI decomposition of every unit the models use (1 L/min = 1/60000 m3/s). */
+static const Unit units[] = {
+    { "1", 0, 0, 0, 0, 1.0 },
+    { "s", 0, 0, 1, 0, 1.0 },
+    { "1/s", 0, 0, -1, 0, 1.0 },
+    { "1/s2", 0, 0, -2, 0, 1.0 },
+    { "1/s3", 0, 0, -3, 0, 1.0 },
+    { "rad/s", 0, 0, -1, 1, 1.0 },
+    { "Hz", 0, 0, -1, 0, 1.0 },
+    { "Hz/s", 0, 0, -2, 0, 1.0 },
+    { "rpm", 0, 0, -1, 1, 0.10471975511965977 },
+    { "rpm/s", 0, 0, -2, 1, 0.10471975511965977 },
+    { "rpm/Hz", 0, 0, 0, 1, 0.10471975511965977 },
+    { "L/min", 0, 3, -1, 0, 1.0 / 60000.0 },
+    { "L/min/s", 0, 3, -2, 0, 1.0 / 60000.0 },
+    { "L/min/s2", 0, 3, -3, 0, 1.0 / 60000.0 },
+    { "L/min/s3", 0, 3, -4, 0, 1.0 / 60000.0 },
+    { "L/min/rpm", 0, 3, 0, -1, 1.0 / 60000.0 / 0.10471975511965977 },
+    { "min/L", 0, -3, 1, 0, 60000.0 },
+    { "min/(L.s)", 0, -3, 0, 0, 60000.0 },
+    { "min.s/L", 0, -3, 2, 0, 60000.0 },
+};
+#define NUNITS (sizeof units / sizeof units[0])
+
+static void die(const char *what, const char *name)
+{
+    fprintf(stderr, "gen_md: %s: %s\n", what, name);
+    exit(1);
+}
+
+static const Unit *find_unit(const char *name)
+{
+    for (size_t i = 0; i < NUNITS; i++)
+        if (strcmp(units[i].name, name) == 0) return &units[i];
+    die("unit not in the unit table of gen_md.c", name);
+    return NULL;
+}
+
+static void xml_text(const char *s)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '<': fputs("&lt;", stdout); break;
+        case '>': fputs("&gt;", stdout); break;
+        case '&': fputs("&amp;", stdout); break;
+        case '"': fputs("&quot;", stdout); break;
+        default: putchar(*s);
+        }
+    }
+}
+
+static int index_of(const char *name, size_t len)
+{
+    for (int i = 0; i < FMU_NVARS; i++)
+        if (strlen(fmu_variables[i].name) == len && strncmp(fmu_variables[i].name, name, len) == 0) return i + 1;
+    char buf[256];
+    snprintf(buf, sizeof buf, "%.*s", (int)len, name);
+    die("dependency names no variable", buf);
+    return 0;
+}
+
+static void unknown(int vr, const char *deps)
+{
+    printf("      <Unknown index=\"%d\"", vr + 1);
+    if (deps) {
+        printf(" dependencies=\"");
+        const char *p = deps;
+        int first = 1;
+        while (*p) {
+            while (*p == ' ') p++;
+            size_t len = strcspn(p, " ");
+            if (len == 0) break;
+            printf(first ? "%d" : " %d", index_of(p, len));
+            first = 0;
+            p += len;
+        }
+        printf("\"");
+    }
+    printf("/>\n");
+}
+
+static const char *causality[] = { "parameter", "input", "output", "local" };
+
+static void number_attr(const char *attr, double x)
+{
+    if (fabs(x) < FMU_INF) printf(" %s=\"%.17g\"", attr, x);
+}
+
+int main(void)
+{
+    char guid[FMU_GUID_LEN];
+    fmu_guid(guid);
+
+    printf("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    printf("<fmiModelDescription fmiVersion=\"2.0\" modelName=\"%s\" guid=\"%s\"\n", MODEL_IDENTIFIER, guid);
+    printf("  description=\"");
+    xml_text(MODEL_DESCRIPTION);
+    printf("\"\n  generationTool=\"glue-dosing fmu-src/fmi/gen_md\" version=\"%s\"\n", FMU_VERSION);
+    printf("  variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n");
+    printf("  <ModelExchange modelIdentifier=\"%s\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n"
+           "    providesDirectionalDerivative=\"false\" completedIntegratorStepNotNeeded=\"true\"/>\n",
+           MODEL_IDENTIFIER);
+    printf("  <CoSimulation modelIdentifier=\"%s\" canHandleVariableCommunicationStepSize=\"true\"\n"
+           "    canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canGetAndSetFMUstate=\"true\"\n"
+           "    canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n",
+           MODEL_IDENTIFIER);
+
+    /* units actually used, in table order */
+    printf("  <UnitDefinitions>\n");
+    for (size_t u = 0; u < NUNITS; u++) {
+        int used = 0;
+        for (int i = 0; i < FMU_NVARS; i++)
+            if (fmu_variables[i].unit && find_unit(fmu_variables[i].unit) == &units[u]) used = 1;
+        if (!used) continue;
+        const Unit *x = &units[u];
+        printf("    <Unit name=\"");
+        xml_text(x->name);
+        printf("\"><BaseUnit");
+        if (x->kg) printf(" kg=\"%d\"", x->kg);
+        if (x->m) printf(" m=\"%d\"", x->m);
+        if (x->s) printf(" s=\"%d\"", x->s);
+        if (x->rad) printf(" rad=\"%d\"", x->rad);
+        if (x->factor != 1.0) printf(" factor=\"%.17g\"", x->factor);
+        printf("/></Unit>\n");
+    }
+    printf("  </UnitDefinitions>\n");
+
+    printf("  <LogCategories>\n"
+           "    <Category name=\"logEvents\" description=\"Instantiation, initialization and mode changes\"/>\n"
+           "    <Category name=\"logStatusWarning\" description=\"Warnings\"/>\n"
+           "    <Category name=\"logStatusDiscard\" description=\"Discarded calls\"/>\n"
+           "    <Category name=\"logStatusError\" description=\"Errors (always logged)\"/>\n"
+           "    <Category name=\"logStatusFatal\" description=\"Fatal errors\"/>\n"
+           "    <Category name=\"logAll\" description=\"Everything\"/>\n"
+           "  </LogCategories>\n");
+    printf("  <DefaultExperiment startTime=\"0\" stopTime=\"%.17g\" stepSize=\"%.17g\"/>\n", MODEL_STOP_TIME,
+           MODEL_STEP_SIZE);
+
+    printf("  <ModelVariables>\n");
+    for (int i = 0; i < FMU_NVARS; i++) {
+        const FmuVariable *v = &fmu_variables[i];
+        printf("    <!-- %d -->\n    <ScalarVariable name=\"", i + 1);
+        xml_text(v->name);
+        printf("\" valueReference=\"%d\" causality=\"%s\" variability=\"%s\"", i, causality[v->causality],
+               v->variability == FMU_FIXED ? "fixed" : "continuous");
+        if (v->causality == FMU_LOCAL || v->causality == FMU_OUTPUT)
+            printf(" initial=\"%s\"", v->initial == FMU_EXACT ? "exact" : "calculated");
+        printf("\n      description=\"");
+        xml_text(v->description);
+        printf("\">\n      ");
+        int has_start = v->initial == FMU_EXACT;
+        switch (v->type) {
+        case FMU_REAL:
+            printf("<Real unit=\"");
+            xml_text(v->unit);
+            printf("\"");
+            if (has_start) number_attr("start", v->start);
+            number_attr("min", v->min);
+            number_attr("max", v->max);
+            if (v->derivative_of >= 0) printf(" derivative=\"%d\"", v->derivative_of + 1);
+            printf("/>\n");
+            break;
+        case FMU_INTEGER:
+            printf("<Integer start=\"%d\" min=\"%d\" max=\"%d\"/>\n", (int)v->start, (int)v->min, (int)v->max);
+            break;
+        case FMU_BOOLEAN:
+            printf("<Boolean start=\"%s\"/>\n", v->start != 0.0 ? "true" : "false");
+            break;
+        }
+        printf("    </ScalarVariable>\n");
+    }
+    printf("  </ModelVariables>\n");
+
+    printf("  <ModelStructure>\n    <Outputs>\n");
+    for (int i = 0; i < FMU_NVARS; i++)
+        if (fmu_variables[i].causality == FMU_OUTPUT) unknown(i, fmu_variables[i].deps);
+    printf("    </Outputs>\n");
+    if (FMU_NX > 0) {
+        printf("    <Derivatives>\n");
+        for (int k = 0; k < FMU_NX; k++) unknown(fmu_states[k].derivative, fmu_variables[fmu_states[k].derivative].deps);
+        printf("    </Derivatives>\n");
+    }
+    printf("    <InitialUnknowns>\n");
+    for (int i = 0; i < FMU_NVARS; i++)
+        if (fmu_variables[i].initial == FMU_CALCULATED &&
+            (fmu_variables[i].causality == FMU_OUTPUT || fmu_variables[i].derivative_of >= 0))
+            unknown(i, NULL);
+    printf("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    return 0;
+}

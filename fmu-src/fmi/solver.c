@@ -1,0 +1,82 @@
+/* Co-Simulation: fixed-step classical RK4 with inputs held over the step. */
+#include <math.h>
+#include <string.h>
+#include "fmu.h"
+
+void fmu_get_states(const FmuInstance *c, double *x)
+{
+    for (int i = 0; i < FMU_NX; i++) x[i] = c->d.v[fmu_states[i].state];
+}
+
+void fmu_set_states(FmuInstance *c, const double *x)
+{
+    for (int i = 0; i < FMU_NX; i++) c->d.v[fmu_states[i].state] = x[i];
+    c->d.outputs_valid = false;
+}
+
+void fmu_update(FmuInstance *c)
+{
+    if (c->d.outputs_valid) return;
+    double x[FMU_NX + 1], dx[FMU_NX + 1];
+    model_outputs(c);                        /* first: a sampled controller's held u is an output */
+    fmu_get_states(c, x);
+    model_derivatives(c, c->d.time, x, dx);
+    for (int i = 0; i < FMU_NX; i++) c->d.v[fmu_states[i].derivative] = dx[i];
+    c->d.outputs_valid = true;
+}
+
+static void rk4(FmuInstance *c, double t, double h, double *x)
+{
+    double k1[FMU_NX + 1], k2[FMU_NX + 1], k3[FMU_NX + 1], k4[FMU_NX + 1], xs[FMU_NX + 1];
+    model_derivatives(c, t, x, k1);
+    for (int i = 0; i < FMU_NX; i++) xs[i] = x[i] + 0.5 * h * k1[i];
+    model_derivatives(c, t + 0.5 * h, xs, k2);
+    for (int i = 0; i < FMU_NX; i++) xs[i] = x[i] + 0.5 * h * k2[i];
+    model_derivatives(c, t + 0.5 * h, xs, k3);
+    for (int i = 0; i < FMU_NX; i++) xs[i] = x[i] + h * k3[i];
+    model_derivatives(c, t + h, xs, k4);
+    for (int i = 0; i < FMU_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+#define FMU_MAX_SUBSTEPS 1e9
+
+fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
+{
+    const double hmax = c->d.v[VR_solver_step];
+    if (H / hmax > FMU_MAX_SUBSTEPS)
+        return fmu_error(c, "fmi2DoStep: communicationStepSize %g needs more than %g internal steps of "
+                         "solver_step = %g s", H, FMU_MAX_SUBSTEPS, hmax);
+
+    /* full sub-steps of hmax, then a shorter last one; sub-step ends are tc + i*hmax
+     * (never accumulated) and the last one is tc + H exactly */
+    long n_full = (long)floor(H / hmax);
+    double rest = H - (double)n_full * hmax;
+    long n = n_full + (rest > 1e-9 * hmax || n_full == 0 ? 1 : 0);
+
+    double backup[FMU_NVARS], x[FMU_NX + 1];
+    const double t_backup = c->d.time;
+    fmu_update(c);                            /* outputs at tc: what the importer read */
+    memcpy(backup, c->d.v, sizeof backup);
+    fmu_get_states(c, x);
+    for (long i = 0; i < n; i++) {
+        double t0 = tc + (double)i * hmax;
+        double t1 = (i == n - 1) ? tc + H : tc + (double)(i + 1) * hmax;
+        rk4(c, t0, t1 - t0, x);
+        fmu_set_states(c, x);
+        c->d.time = t1;
+        if (model_step_done(c) != fmi2OK) return fmi2Error;
+    }
+    fmu_update(c);
+
+    for (int i = 0; i < FMU_NVARS; i++) {
+        if (!isfinite(c->d.v[i])) {
+            const char *name = fmu_variables[i].name;
+            double t_bad = c->d.time;
+            memcpy(c->d.v, backup, sizeof backup);
+            c->d.time = t_backup;
+            return fmu_error(c, "fmi2DoStep: %s became non-finite at t = %.17g; the instance keeps the "
+                             "values of t = %.17g", name, t_bad, t_backup);
+        }
+    }
+    return fmi2OK;
+}
