@@ -32,10 +32,10 @@ static int grow(DelayLine *d, size_t need)
     return 1;
 }
 
-int delay_push(DelayLine *d, double t, double y)
+int delay_push(DelayLine *d, double t, double y, double span)
 {
     /* drop the oldest sample while the next one still covers t - span */
-    while (d->n >= 2 && d->t[AT(d, 1)] <= t - d->span) { d->head = AT(d, 1); d->n--; }
+    while (d->n >= 2 && d->t[AT(d, 1)] <= t - span) { d->head = AT(d, 1); d->n--; }
     if (d->n > 0 && t <= d->t[AT(d, d->n - 1)]) {          /* same time again: replace */
         d->y[AT(d, d->n - 1)] = y;
         return 1;

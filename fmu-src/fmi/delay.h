@@ -7,7 +7,6 @@
 #include "fmi2FunctionTypes.h"
 
 typedef struct {
-    double span;                 /* the delay [s]; samples older than this are dropped */
     double *t, *y;               /* ring buffers of capacity cap */
     size_t cap, head, n;         /* oldest sample at head, n samples */
     fmi2CallbackAllocateMemory alloc;
@@ -17,8 +16,9 @@ typedef struct {
 void delay_init(DelayLine *d, fmi2CallbackAllocateMemory alloc, fmi2CallbackFreeMemory release);
 void delay_clear(DelayLine *d);
 void delay_free(DelayLine *d);
-/* Append a sample (t increasing); returns 0 if memory ran out. */
-int delay_push(DelayLine *d, double t, double y);
+/* Append a sample (t increasing), dropping samples older than t - span
+ * (span: the delay); returns 0 if memory ran out. */
+int delay_push(DelayLine *d, double t, double y, double span);
 /* Value at time t: interpolated; the first sample before the history, the last after it. */
 double delay_value(const DelayLine *d, double t);
 

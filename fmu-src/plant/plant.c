@@ -45,9 +45,8 @@ fmi2Status model_check(FmuInstance *c)
 
 void model_initialize(FmuInstance *c)
 {
-    c->delay.span = V(dead_time);
     delay_clear(&c->delay);
-    delay_push(&c->delay, c->d.time, V(x1));      /* history before t0: the initial flow */
+    delay_push(&c->delay, c->d.time, V(x1), V(dead_time));      /* history before t0: the initial flow */
 }
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
@@ -79,7 +78,7 @@ void model_outputs(FmuInstance *c)
 
 fmi2Status model_step_done(FmuInstance *c)
 {
-    if (V(dead_time) > 0.0 && !delay_push(&c->delay, c->d.time, V(x1)))
+    if (V(dead_time) > 0.0 && !delay_push(&c->delay, c->d.time, V(x1), V(dead_time)))
         return fmu_error(c, "dead time history: out of memory");
     return fmi2OK;
 }

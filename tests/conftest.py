@@ -1,0 +1,10 @@
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    import fmuutil
+    fmuutil.cleanup()

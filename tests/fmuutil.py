@@ -1,0 +1,125 @@
+"""Test helpers: load our FMUs with fmpy, capture their log messages, address variables by name."""
+from __future__ import annotations
+
+import shutil
+import tempfile
+from ctypes import byref, c_void_p
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException
+from fmpy.logging import addLoggerProxy
+
+ROOT = Path(__file__).resolve().parents[1]
+FMU_DIR = ROOT / "build" / "fmus"
+_extracted: dict[str, tuple[str, Any]] = {}
+
+
+def fmu_path(model: str) -> Path:
+    """Path of a built FMU (make fmus builds them before the tests run)."""
+    path = FMU_DIR / f"{model}.fmu"
+    assert path.exists(), f"{path} is missing: run make fmus"
+    return path
+
+
+def unpacked(model: str) -> tuple[str, Any]:
+    """Extract an FMU once per test session; returns (directory, model description)."""
+    if model not in _extracted:
+        path = fmu_path(model)
+        _extracted[model] = (extract(str(path), tempfile.mkdtemp(prefix=model)), read_model_description(str(path)))
+    return _extracted[model]
+
+
+class Fmu:
+    """One FMU instance driven through fmpy, with its log messages recorded in `log`."""
+
+    def __init__(self, model: str, kind: str = "CS", name: str = "inst", logging_on: bool = True):
+        directory, md = unpacked(model)
+        self.md = md
+        self.vars = {v.name: v for v in md.modelVariables}
+        cls = FMU2Slave if kind == "CS" else FMU2Model
+        self.fmu = cls(guid=md.guid, unzipDirectory=directory, modelIdentifier=model, instanceName=name)
+        self.log: list[tuple[int, str]] = []
+
+        def logger(_env, _name, status, _category, message):
+            self.log.append((status, message.decode()))
+
+        self._cb = fmi2CallbackFunctions()
+        self._cb.logger = fmi2CallbackLoggerTYPE(logger)
+        self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self._cb))
+        self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
+
+    def vr(self, name: str) -> int:
+        return self.vars[name].valueReference
+
+    def set(self, **values: float) -> None:
+        for name, value in values.items():
+            var = self.vars[name]
+            if var.type == "Real":
+                self.fmu.setReal([var.valueReference], [float(value)])
+            elif var.type == "Integer":
+                self.fmu.setInteger([var.valueReference], [int(value)])
+            else:
+                self.fmu.setBoolean([var.valueReference], [bool(value)])
+
+    def get(self, name: str) -> float:
+        var = self.vars[name]
+        if var.type == "Real":
+            return self.fmu.getReal([var.valueReference])[0]
+        if var.type == "Integer":
+            return self.fmu.getInteger([var.valueReference])[0]
+        return self.fmu.getBoolean([var.valueReference])[0]
+
+    def init(self, start: float = 0.0, **params: float) -> "Fmu":
+        self.fmu.setupExperiment(startTime=start)
+        self.set(**params)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        return self
+
+    def raw(self, function: str, *args: Any) -> int:
+        """Call an fmi2 function of the binary directly; raise FMICallException above fmi2Warning."""
+        status = getattr(self.fmu.dll, function)(c_void_p(self.fmu.component), *args)
+        if status > 1:
+            raise FMICallException(function, status)
+        return status
+
+    def errors(self) -> list[str]:
+        return [m for s, m in self.log if s >= 3]
+
+    def free(self) -> None:
+        self.fmu.freeInstance()
+
+
+def run_cs(model: str, stop: float, h: float, outputs: list[str], inputs: dict | None = None,
+           params: dict | None = None, start: float = 0.0) -> dict[str, np.ndarray]:
+    """Co-simulate one FMU with fixed step h; inputs maps name -> function of t (held over each step).
+
+    Returns arrays of the outputs at t = start + n h, n = 0..N (time kept as start + n h).
+    """
+    inst = Fmu(model).init(start, **(params or {}))
+    n = int(round((stop - start) / h))
+    res = {name: np.empty(n + 1) for name in outputs}
+    res["time"] = start + np.arange(n + 1) * h
+    for k in range(n + 1):
+        t = start + k * h
+        for name, f in (inputs or {}).items():
+            inst.set(**{name: f(t)})
+        for name in outputs:
+            res[name][k] = inst.get(name)
+        if k < n:
+            inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+    inst.free()
+    return res
+
+
+def cleanup() -> None:
+    for directory, _ in _extracted.values():
+        shutil.rmtree(directory, ignore_errors=True)
