@@ -16,12 +16,18 @@ FMI_INC = $(shell $(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(
 
 LAYER_H   := $(wildcard fmu-src/fmi/*.h)
 LAYER_C   := $(filter-out fmu-src/fmi/gen_md.c,$(wildcard fmu-src/fmi/*.c))
-CTRL_COMMON := $(wildcard controller/common/*.c controller/common/*.h)
 
 # model identifier -> source directory, and extra shared sources
-MODELS := GlueDosingPlant
+MODELS := GlueDosingPlant HgoSmcDsc BacksteppingSmc Pid
 DIR_GlueDosingPlant := fmu-src/plant
 EXTRA_GlueDosingPlant :=
+CTRL_H := controller/common/controller.h controller/common/controller_vars.h controller/common/smc.h
+DIR_HgoSmcDsc := controller/HgoSmcDsc
+EXTRA_HgoSmcDsc := controller/common/hgo.c controller/common/reference.c $(CTRL_H)
+DIR_BacksteppingSmc := controller/BacksteppingSmc
+EXTRA_BacksteppingSmc := controller/common/hgo.c controller/common/reference.c $(CTRL_H)
+DIR_Pid := controller/Pid
+EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 

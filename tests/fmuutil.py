@@ -123,3 +123,40 @@ def run_cs(model: str, stop: float, h: float, outputs: list[str], inputs: dict |
 def cleanup() -> None:
     for directory, _ in _extracted.values():
         shutil.rmtree(directory, ignore_errors=True)
+
+
+def closed_loop(controller: str, stop: float, h: float, yd=lambda t: 10.0, plant_params: dict | None = None,
+                ctrl_params: dict | None = None, record: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """Minimal sampled-data loop: at t_n the controller reads y_meas(t_n) and yd(t_n), its u(t_n) is held
+    over [t_n, t_n + h] at the plant input; both FMUs then step (Jacobi, no look-ahead).
+
+    Returns time, y, u, the plant's x2, x3 and the controller outputs named in `record`.
+    """
+    plant = Fmu("GlueDosingPlant", name="plant").init(**(plant_params or {}))
+    ctrl = Fmu(controller, name="controller")
+    ctrl.fmu.setupExperiment(startTime=0.0)
+    ctrl.set(**(ctrl_params or {}))
+    ctrl.fmu.enterInitializationMode()
+    ctrl.set(y=plant.get("y_meas"), yd=yd(0.0))
+    ctrl.fmu.exitInitializationMode()
+    n = int(round(stop / h))
+    out = {k: np.empty(n + 1) for k in ("y", "u", "x2", "x3", *record)}
+    p_vr = [plant.vr(k) for k in ("y", "x2", "x3", "y_meas")]
+    c_in, c_u, c_rec = [ctrl.vr("y"), ctrl.vr("yd")], [ctrl.vr("u")], [ctrl.vr(k) for k in record]
+    u_vr = [plant.vr("u")]
+    for k in range(n + 1):
+        t = k * h
+        y, x2, x3, y_meas = plant.fmu.getReal(p_vr)
+        ctrl.fmu.setReal(c_in, [y_meas, yd(t)])
+        u = ctrl.fmu.getReal(c_u)[0]
+        plant.fmu.setReal(u_vr, [u])
+        out["y"][k], out["u"][k], out["x2"][k], out["x3"][k] = y, u, x2, x3
+        for name, value in zip(record, ctrl.fmu.getReal(c_rec) if record else []):
+            out[name][k] = value
+        if k < n:
+            plant.fmu.doStep(t, h)
+            ctrl.fmu.doStep(t, h)
+    out["time"] = np.arange(n + 1) * h
+    plant.free()
+    ctrl.free()
+    return out

@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 
 from fmuutil import Fmu, fmu_path
 
-MODELS = ["GlueDosingPlant"]
+MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
 
 
 @pytest.mark.parametrize("model", MODELS)

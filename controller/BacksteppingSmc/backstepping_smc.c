@@ -1,0 +1,63 @@
+/* Backstepping sliding-mode control on HGO estimates. With z1 = x1 - yd,
+ * z2 = x2 - x2bar, z3 = x3 - x3bar and V = (z1^2 + z2^2 + z3^2)/2 the law
+ * below gives V' = -c1 z1^2 - c2 z2^2 - c3 z3^2 + z3 (D - eta sgn z3). The
+ * virtual-control derivatives are analytic (x2' = x3 on the estimates), which
+ * is what dynamic surface control replaces by filters. */
+#include "smc.h"
+
+typedef struct { double z1, z2, z3, x2bar, x3bar, u; Reference ref; } Law;
+
+static Law control_law(const FmuInstance *c, const double *x)
+{
+    Law l;
+    double xs[3];
+    hgo_estimates(c, &x[XI_xhat1], xs);
+    const Reference r = l.ref = reference_get(c, x);
+    l.z1 = xs[0] - r.r;
+    l.x2bar = -V(c1) * l.z1 + r.r1;
+    l.z2 = xs[1] - l.x2bar;
+    const double dx2bar = -V(c1) * (xs[1] - r.r1) + r.r2;
+    const double ddx2bar = -V(c1) * (xs[2] - r.r2) + r.r3;
+    l.x3bar = -l.z1 - V(c2) * l.z2 + dx2bar;
+    l.z3 = xs[2] - l.x3bar;
+    const double dx3bar = -(xs[1] - r.r1) - V(c2) * (xs[2] - dx2bar) + ddx2bar;
+    const double u = (-l.z2 - V(c3) * l.z3 - hgo_f(c, xs) + dx3bar - V(eta) * smc_switching(c, l.z3)) / V(g);
+    l.u = control_limit(c, u);
+    return l;
+}
+
+fmi2Status model_check(FmuInstance *c)
+{
+    fmi2Status a = hgo_check(c), b = control_check(c);
+    return a != fmi2OK ? a : b;
+}
+
+void model_initialize(FmuInstance *c) { reference_initialize(c); }
+
+void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
+{
+    (void)t;
+    double u_applied = c->type == fmi2CoSimulation ? V(u) : control_law(c, x).u;
+    hgo_derivatives(c, &x[XI_xhat1], u_applied, &dx[XI_xhat1]);
+    reference_derivatives(c, x, dx);
+}
+
+void model_outputs(FmuInstance *c)
+{
+    double x[FMU_NX];
+    fmu_get_states(c, x);
+    Law l = control_law(c, x);
+    V(u) = l.u;
+    V(z1) = l.z1;
+    V(z2) = l.z2;
+    V(z3) = l.z3;
+    V(x2bar) = l.x2bar;
+    V(x3bar) = l.x3bar;
+    V(yd_f) = l.ref.r;
+}
+
+fmi2Status model_step_done(FmuInstance *c)
+{
+    (void)c;
+    return fmi2OK;
+}

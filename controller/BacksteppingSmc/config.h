@@ -1,0 +1,34 @@
+/* BacksteppingSmc: the paper's backstepping sliding-mode baseline. Classical
+ * backstepping with analytic virtual-control derivatives and a sliding-mode
+ * last step, on the same high-gain observer as HgoSmcDsc. */
+#ifndef BACKSTEPPINGSMC_CONFIG_H
+#define BACKSTEPPINGSMC_CONFIG_H
+
+#include "controller_vars.h"
+
+#define MODEL_IDENTIFIER "BacksteppingSmc"
+#define MODEL_DESCRIPTION "Backstepping sliding-mode controller with high-gain observer for the glue flow " \
+    "(baseline of Wang et al. 2018)"
+#define MODEL_SOLVER_STEP 1e-5
+#define MODEL_STOP_TIME 10.0
+#define MODEL_STEP_SIZE 1e-4
+#define HAS_REFERENCE_DERIVATIVES 1
+
+#define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
+    CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    SWITCHING_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    OUT(z1, "L/min", "First error z1 = x1 - yd", NULL) \
+    OUT(z2, "L/min/s", "Second error z2 = x2 - x2bar", NULL) \
+    OUT(z3, "L/min/s2", "Third error (sliding surface) z3 = x3 - x3bar", NULL) \
+    OUT(x2bar, "L/min/s", "First virtual control x2bar = -c1 z1 + yd'", NULL) \
+    OUT(x3bar, "L/min/s2", "Second virtual control x3bar = -z1 - c2 z2 + x2bar'", NULL) \
+    P(c1, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c1") \
+    P(c2, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c2") \
+    P(c3, 10.0, 1e-9, 1e12, "1/s", "Sliding-surface gain c3")
+
+typedef struct { char unused; } ModelData;
+
+#endif

@@ -1,0 +1,74 @@
+/* Sliding-mode dynamic surface control law, paper section 3.2 (eqs. 23-35),
+ * on the estimates of the high-gain observer (section 3.1). */
+#include "smc.h"
+
+/* everything the law computes from the states x and the held inputs */
+typedef struct { double x2bar, dx2d, x3bar, dx3d, z1, z2, z3, u_law, u; Reference ref; } Law;
+
+static Law control_law(const FmuInstance *c, const double *x)
+{
+    Law l;
+    double xs[3];
+    hgo_estimates(c, &x[XI_xhat1], xs);
+    l.ref = reference_get(c, x);
+    l.z1 = xs[0] - l.ref.r;                                   /* eq. 23 */
+    l.x2bar = -V(c1) * l.z1 + l.ref.r1;                       /* eq. 25 */
+    l.dx2d = (l.x2bar - x[XI_x2d]) / V(tau2);                 /* eq. 26 */
+    l.z2 = xs[1] - x[XI_x2d];                                 /* eq. 28 */
+    l.x3bar = -V(c2) * l.z2 + l.dx2d;                         /* eq. 30 */
+    l.dx3d = (l.x3bar - x[XI_x3d]) / V(tau3);                 /* eq. 31 */
+    l.z3 = xs[2] - x[XI_x3d];                                 /* eq. 33 */
+    l.u_law = (-V(c3) * l.z3 - hgo_f(c, xs) + l.dx3d - V(eta) * smc_switching(c, l.z3)) / V(g);   /* eq. 35 */
+    l.u = control_limit(c, l.u_law);
+    return l;
+}
+
+fmi2Status model_check(FmuInstance *c)
+{
+    fmi2Status a = hgo_check(c), b = control_check(c);
+    return a != fmi2OK ? a : b;
+}
+
+void model_initialize(FmuInstance *c)
+{
+    reference_initialize(c);
+    if (V(filter_init_consistent) != 0.0) {       /* eqs. 27, 32 at the first sample */
+        double x[FMU_NX];
+        fmu_get_states(c, x);
+        x[XI_x2d] = control_law(c, x).x2bar;       /* then x2d' = 0 and x3bar = -c2 z2 */
+        x[XI_x3d] = control_law(c, x).x3bar;
+        fmu_set_states(c, x);
+    }
+}
+
+void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
+{
+    (void)t;
+    Law l = control_law(c, x);
+    /* a sampled controller (Co-Simulation) feeds the observer the u it applied over the step */
+    double u_applied = c->type == fmi2CoSimulation ? V(u) : l.u;
+    hgo_derivatives(c, &x[XI_xhat1], u_applied, &dx[XI_xhat1]);
+    dx[XI_x2d] = l.dx2d;
+    dx[XI_x3d] = l.dx3d;
+    reference_derivatives(c, x, dx);
+}
+
+void model_outputs(FmuInstance *c)
+{
+    double x[FMU_NX];
+    fmu_get_states(c, x);
+    Law l = control_law(c, x);
+    V(u) = l.u;
+    V(x2bar) = l.x2bar;
+    V(x3bar) = l.x3bar;
+    V(z1) = l.z1;
+    V(z2) = l.z2;
+    V(z3) = l.z3;
+    V(yd_f) = l.ref.r;
+}
+
+fmi2Status model_step_done(FmuInstance *c)
+{
+    (void)c;
+    return fmi2OK;
+}

@@ -1,0 +1,49 @@
+/* PID: u = sat(Kp (b r - y) + I - Kd (y - y_f) / Tf),
+ * y_f' = (y - y_f) / Tf, I' = Ki (r - y) + (u - v) / Tt. */
+#include "controller.h"
+
+typedef struct { double v, u, e; Reference ref; } Law;
+
+static Law control_law(const FmuInstance *c, const double *x)
+{
+    Law l;
+    l.ref = reference_get(c, x);
+    l.e = l.ref.r - V(y);
+    const double derivative = -V(Kd) * (V(y) - x[XI_y_filt]) / V(Tf);   /* Kd s / (Tf s + 1) on -y */
+    l.v = V(Kp) * (V(b) * l.ref.r - V(y)) + x[XI_integral] + derivative;
+    l.u = control_limit(c, l.v);
+    return l;
+}
+
+fmi2Status model_check(FmuInstance *c) { return control_check(c); }
+
+void model_initialize(FmuInstance *c)
+{
+    reference_initialize(c);
+    V(y_filt) = V(y);                  /* no derivative kick from the first sample */
+}
+
+void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
+{
+    (void)t;
+    Law l = control_law(c, x);
+    dx[XI_integral] = V(Ki) * l.e + (l.u - l.v) / V(Tt);
+    dx[XI_y_filt] = (V(y) - x[XI_y_filt]) / V(Tf);
+    reference_derivatives(c, x, dx);
+}
+
+void model_outputs(FmuInstance *c)
+{
+    double x[FMU_NX];
+    fmu_get_states(c, x);
+    Law l = control_law(c, x);
+    V(u) = l.u;
+    V(e) = l.e;
+    V(yd_f) = l.ref.r;
+}
+
+fmi2Status model_step_done(FmuInstance *c)
+{
+    (void)c;
+    return fmi2OK;
+}

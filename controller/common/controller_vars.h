@@ -1,0 +1,60 @@
+/* Variable declarations shared by the controller FMUs (expanded inside each
+ * controller's MODEL_VARIABLES; see fmu-src/fmi/variables.h for the macros). */
+#ifndef CONTROLLER_VARS_H
+#define CONTROLLER_VARS_H
+
+/* measured flow, reference, optional 3rd-order reference prefilter */
+#define REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    IN(y, 0.0, -FMU_INF, FMU_INF, "L/min", "Measured glue flow y") \
+    IN(yd, 0.0, -FMU_INF, FMU_INF, "L/min", "Reference glue flow y_d (eq. 23)") \
+    BP(prefilter, 0, "Smooth the raw setpoint yd with the 3rd-order prefilter (yd derivative inputs unused)") \
+    P(prefilter_bw, 5.0, 1e-6, 1e6, "1/s", "Prefilter bandwidth w: w^3 / (s + w)^3") \
+    ST(ref1, LOCAL, 0.0, "L/min", "Prefilter state: filtered reference") \
+    ST(ref2, LOCAL, 0.0, "L/min/s", "Prefilter state: its first derivative") \
+    ST(ref3, LOCAL, 0.0, "L/min/s2", "Prefilter state: its second derivative") \
+    DER(ref1, "L/min/s", "Prefilter derivative 1", NULL) \
+    DER(ref2, "L/min/s2", "Prefilter derivative 2", NULL) \
+    DER(ref3, "L/min/s3", "Prefilter derivative 3", NULL) \
+    OUT(yd_f, "L/min", "Reference used by the control law (yd, or the prefilter output)", NULL)
+
+/* reference derivatives as inputs (used when the prefilter is off) */
+#define REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
+    IN(yd_dot, 0.0, -FMU_INF, FMU_INF, "L/min/s", "First derivative of the reference (eq. 25)") \
+    IN(yd_ddot, 0.0, -FMU_INF, FMU_INF, "L/min/s2", "Second derivative of the reference") \
+    IN(yd_dddot, 0.0, -FMU_INF, FMU_INF, "L/min/s3", "Third derivative of the reference (backstepping only)")
+
+/* control output and its optional limits */
+#define CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    OUT(u, "1", "Control signal u to the frequency converter", NULL) \
+    BP(limit_u, 0, "Limit the control signal to [u_min, u_max]") \
+    P(u_min, -200.0, -1e12, 1e12, "1", "Lower control limit (with limit_u)") \
+    P(u_max, 200.0, -1e12, 1e12, "1", "Upper control limit (with limit_u)")
+
+/* high-gain observer, eqs. 18 and 21, with the nominal model of eq. 15 */
+#define HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    ST(xhat1, OUTPUT, 0.5, "L/min", "HGO estimate of the flow x1 (eq. 18)") \
+    ST(xhat2, OUTPUT, 0.5, "L/min/s", "HGO estimate of x2 = y'") \
+    ST(xhat3, OUTPUT, 0.5, "L/min/s2", "HGO estimate of x3 = y''") \
+    DER(xhat1, "L/min/s", "Observer derivative 1", NULL) \
+    DER(xhat2, "L/min/s2", "Observer derivative 2", NULL) \
+    DER(xhat3, "L/min/s3", "Observer derivative 3", NULL) \
+    P(eps, 0.01, 1e-9, 1e6, "s", "HGO time scale epsilon; h_i = alpha_i / eps^i (eq. 21)") \
+    P(alpha1, 3.0, -1e9, 1e9, "1", "HGO coefficient alpha_1 (eq. 21)") \
+    P(alpha2, 3.0, -1e9, 1e9, "1", "HGO coefficient alpha_2 (eq. 21)") \
+    P(alpha3, 1.0, -1e9, 1e9, "1", "HGO coefficient alpha_3 (eq. 21)") \
+    P(a0, 0.284, -1e9, 1e9, "1/s3", "Nominal model f(x) = -a0 x1 - a1 x2 - a2 x3 (eq. 16)") \
+    P(a1, 1.587, -1e9, 1e9, "1/s2", "Nominal model coefficient a1 (eq. 16)") \
+    P(a2, 2.358, -1e9, 1e9, "1/s", "Nominal model coefficient a2 (eq. 16)") \
+    P(g, 0.02899, -1e9, 1e9, "L/min/s3", "Nominal input gain g (eq. 16); must not be 0") \
+    BP(sat_xhat, 0, "Saturate the estimates used by the control law to +-xhat_max (against peaking)") \
+    P(xhat_max1, 100.0, 1e-12, 1e12, "L/min", "Saturation level of xhat1 (with sat_xhat)") \
+    P(xhat_max2, 100.0, 1e-12, 1e12, "L/min/s", "Saturation level of xhat2 (with sat_xhat)") \
+    P(xhat_max3, 1000.0, 1e-12, 1e12, "L/min/s2", "Saturation level of xhat3 (with sat_xhat)")
+
+/* switching term of the sliding-mode step */
+#define SWITCHING_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    P(eta, 4.0, 0.0, 1e12, "L/min/s3", "Switching gain eta >= sup|D| (eq. 35)") \
+    IP(switching, 0, 0, 1, "Switching function: 0 sign(z3) (paper), 1 boundary layer sat(z3/phi)") \
+    P(phi, 1.0, 1e-12, 1e12, "L/min/s2", "Boundary-layer width phi (with switching = 1)")
+
+#endif

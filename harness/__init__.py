@@ -1,0 +1,1 @@
+"""Co-simulation harness of the glue-dosing FMU toolchain (fmpy based)."""
