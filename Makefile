@@ -40,7 +40,12 @@ $(STAMP): requirements.txt
 	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt
 	touch $@
 
-fmus: $(FMUS)
+fmus: $(FMUS) $(BUILD)/harness/libcosimloop.so
+
+# native stepping loop of the harness
+$(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -shared -I$(FMI_INC) -o $@ $<
 
 # $(1) = model identifier
 define FMU_RULES
@@ -67,7 +72,10 @@ endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
 run: fmus
-	$(PY) -m harness.demo --out results
+	$(PY) -m harness run scenarios/paper_step.toml --out results/paper_step
+	$(PY) -m harness run scenarios/paper_square.toml --out results/paper_square
+	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers
+	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
 test: fmus
 	$(PY) -m pytest -q tests

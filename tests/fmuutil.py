@@ -1,23 +1,16 @@
-"""Test helpers: load our FMUs with fmpy, capture their log messages, address variables by name."""
+"""Test helpers: our FMUs through the harness loader, and minimal fmpy stepping loops."""
 from __future__ import annotations
 
-import shutil
-import tempfile
-from ctypes import byref, c_void_p
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy import calloc, free
-from fmpy.fmi1 import FMICallException
-from fmpy.logging import addLoggerProxy
+
+from harness.fmu import Instance, Unpacked
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_DIR = ROOT / "build" / "fmus"
-_extracted: dict[str, tuple[str, Any]] = {}
+_unpacked: dict[str, Unpacked] = {}
 
 
 def fmu_path(model: str) -> Path:
@@ -27,75 +20,25 @@ def fmu_path(model: str) -> Path:
     return path
 
 
-def unpacked(model: str) -> tuple[str, Any]:
-    """Extract an FMU once per test session; returns (directory, model description)."""
-    if model not in _extracted:
-        path = fmu_path(model)
-        _extracted[model] = (extract(str(path), tempfile.mkdtemp(prefix=model)), read_model_description(str(path)))
-    return _extracted[model]
+def unpacked(model: str) -> Unpacked:
+    """An FMU extracted once per test session."""
+    if model not in _unpacked:
+        _unpacked[model] = Unpacked(fmu_path(model))
+    return _unpacked[model]
 
 
-class Fmu:
-    """One FMU instance driven through fmpy, with its log messages recorded in `log`."""
+class Fmu(Instance):
+    """An instance of one of our FMUs, debug logging on, with a one-call initialization."""
 
     def __init__(self, model: str, kind: str = "CS", name: str = "inst", logging_on: bool = True):
-        directory, md = unpacked(model)
-        self.md = md
-        self.vars = {v.name: v for v in md.modelVariables}
-        cls = FMU2Slave if kind == "CS" else FMU2Model
-        self.fmu = cls(guid=md.guid, unzipDirectory=directory, modelIdentifier=model, instanceName=name)
-        self.log: list[tuple[int, str]] = []
+        super().__init__(unpacked(model), name, kind, logging_on)
 
-        def logger(_env, _name, status, _category, message):
-            self.log.append((status, message.decode()))
-
-        self._cb = fmi2CallbackFunctions()
-        self._cb.logger = fmi2CallbackLoggerTYPE(logger)
-        self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._cb))
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
-
-    def vr(self, name: str) -> int:
-        return self.vars[name].valueReference
-
-    def set(self, **values: float) -> None:
-        for name, value in values.items():
-            var = self.vars[name]
-            if var.type == "Real":
-                self.fmu.setReal([var.valueReference], [float(value)])
-            elif var.type == "Integer":
-                self.fmu.setInteger([var.valueReference], [int(value)])
-            else:
-                self.fmu.setBoolean([var.valueReference], [bool(value)])
-
-    def get(self, name: str) -> float:
-        var = self.vars[name]
-        if var.type == "Real":
-            return self.fmu.getReal([var.valueReference])[0]
-        if var.type == "Integer":
-            return self.fmu.getInteger([var.valueReference])[0]
-        return self.fmu.getBoolean([var.valueReference])[0]
-
-    def init(self, start: float = 0.0, **params: float) -> "Fmu":
+    def init(self, start: float = 0.0, **params: Any) -> "Fmu":
         self.fmu.setupExperiment(startTime=start)
         self.set(**params)
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         return self
-
-    def raw(self, function: str, *args: Any) -> int:
-        """Call an fmi2 function of the binary directly; raise FMICallException above fmi2Warning."""
-        status = getattr(self.fmu.dll, function)(c_void_p(self.fmu.component), *args)
-        if status > 1:
-            raise FMICallException(function, status)
-        return status
-
-    def errors(self) -> list[str]:
-        return [m for s, m in self.log if s >= 3]
-
-    def free(self) -> None:
-        self.fmu.freeInstance()
 
 
 def run_cs(model: str, stop: float, h: float, outputs: list[str], inputs: dict | None = None,
@@ -121,8 +64,8 @@ def run_cs(model: str, stop: float, h: float, outputs: list[str], inputs: dict |
 
 
 def cleanup() -> None:
-    for directory, _ in _extracted.values():
-        shutil.rmtree(directory, ignore_errors=True)
+    for u in _unpacked.values():
+        u.cleanup()
 
 
 def closed_loop(controller: str, stop: float, h: float, yd=lambda t: 10.0, plant_params: dict | None = None,

@@ -11,6 +11,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from fmuutil import Fmu, fmu_path
+from harness.fmu import FmuError
 
 MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
 
@@ -27,7 +28,7 @@ def test_archive_layout_and_model_description(model):
     assert {"modelDescription.xml", f"binaries/linux64/{model}.so", "documentation/index.html"} <= names
     assert any(n.startswith("sources/") and n.endswith(".c") for n in names)
     md = read_model_description(str(fmu_path(model)))
-    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.guid and md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert md.modelExchange is not None
     assert md.defaultExperiment.stopTime and md.defaultExperiment.stepSize
     for v in md.modelVariables:
@@ -60,7 +61,7 @@ def test_value_references_in_xml_match_the_binary(model):
 def expect_error(inst, call, *words):
     """call() must fail with fmi2Error and log a message containing every word."""
     before = len(inst.log)
-    with pytest.raises(FMICallException) as e:
+    with pytest.raises((FMICallException, FmuError)) as e:
         call()
     assert e.value.status == 3
     messages = " ".join(m for s, m in inst.log[before:] if s >= 3)
@@ -71,7 +72,7 @@ def expect_error(inst, call, *words):
 def test_guid_mismatch_is_refused_with_a_message():
     inst = Fmu("GlueDosingPlant")
     inst.fmu.guid = "{00000000-0000-0000-0000-000000000000}"
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="instantiate"):
         inst.fmu.instantiate(callbacks=inst._cb, loggingOn=True)
     assert any("GUID" in m for m in inst.errors())
 

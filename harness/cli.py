@@ -1,0 +1,118 @@
+"""Command line: python -m harness run | compare | info."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .fmu import FmuError, Pool, Unpacked
+from .master import RunError, RunResult, run
+from .results import compute_metrics, prepare_dir, table, write_json, write_run, write_text
+from .scenario import Scenario, ScenarioError, load
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:                     # one line, exit status 2
+        print(f"harness: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _scenarios(files: list[str], overrides: list[str]) -> list[Scenario]:
+    out = []
+    for f in files:
+        out += load(f, overrides)
+    names = [s.name for s in out]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise ScenarioError(f"two runs are named {', '.join(sorted(dup))}: give the variants distinct names")
+    return out
+
+
+def _run_all(scs: list[Scenario], out: Path, engine: str, quiet: bool, plots: bool,
+             subdirs: bool) -> list[tuple[RunResult, dict]]:
+    """Run every scenario first (nothing is written if one fails), then write all results."""
+    pool = Pool()
+    try:
+        results = []
+        for sc in scs:
+            r = run(sc, pool, engine=engine, progress=not quiet)
+            results.append((r, compute_metrics(r)))
+    finally:
+        pool.close()
+    for r, m in results:
+        d = prepare_dir(out / r.name) if subdirs else out
+        write_run(d, r, m, plots=plots)
+    return results
+
+
+def cmd_run(a: argparse.Namespace) -> None:
+    scs = load(a.scenario, a.set)
+    out = prepare_dir(Path(a.out))
+    results = _run_all(scs, out, a.engine, a.quiet, not a.no_plots, subdirs=len(scs) > 1)
+    md = table([(r.name, m) for r, m in results])
+    if len(results) > 1:
+        _write_comparison(out, results, md, not a.no_plots)
+    print(md, end="")
+
+
+def _write_comparison(out: Path, results: list[tuple[RunResult, dict]], md: str, plots: bool) -> None:
+    write_text(out / "comparison.md", md)
+    write_json(out / "comparison.json", {r.name: m for r, m in results})
+    if plots:
+        from .plots import plot_overlay
+        plot_overlay(out / "overlay.png", [r for r, _ in results])
+
+
+def cmd_compare(a: argparse.Namespace) -> None:
+    scs = _scenarios(a.scenarios, a.set)
+    out = prepare_dir(Path(a.out))
+    results = _run_all(scs, out, a.engine, a.quiet, not a.no_plots, subdirs=True)
+    md = table([(r.name, m) for r, m in results])
+    _write_comparison(out, results, md, not a.no_plots)
+    print(md, end="")
+
+
+def cmd_info(a: argparse.Namespace) -> None:
+    u = Unpacked(Path(a.fmu))
+    try:
+        md = u.md
+        print(f"{md.modelName} (FMI {md.fmiVersion}): {md.description or ''}")
+        if md.defaultExperiment:
+            d = md.defaultExperiment
+            print(f"default experiment: start {d.startTime}, stop {d.stopTime}, step {d.stepSize}")
+        print(f"{'name':<24} {'causality':<10} {'type':<8} {'unit':<10} {'start':>12}  description")
+        for v in md.modelVariables:
+            print(f"{v.name:<24} {v.causality:<10} {v.type:<8} {v.unit or '':<10} {str(v.start or ''):>12}  "
+                  f"{v.description or ''}")
+    finally:
+        u.cleanup()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status (2 for bad input or a failed run)."""
+    p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    common = _Parser(add_help=False)
+    common.add_argument("--out", required=True, help="output folder")
+    common.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE",
+                        help="override a parameter (TOML value syntax), repeatable")
+    common.add_argument("--engine", choices=("auto", "native", "python"), default="auto",
+                        help="stepping loop: native C loop (default when built) or the Python reference loop")
+    common.add_argument("--quiet", action="store_true", help="no progress display")
+    common.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    r = sub.add_parser("run", parents=[common], help="run a scenario (all its variants)")
+    r.add_argument("scenario")
+    r.set_defaults(fn=cmd_run)
+    c = sub.add_parser("compare", parents=[common], help="run several scenarios, write a table and an overlay")
+    c.add_argument("scenarios", nargs="+")
+    c.set_defaults(fn=cmd_compare)
+    i = sub.add_parser("info", help="print the variables of an FMU")
+    i.add_argument("fmu")
+    i.set_defaults(fn=cmd_info)
+    a = p.parse_args(argv)
+    try:
+        a.fn(a)
+    except (ScenarioError, RunError, FmuError) as e:
+        print(f"harness: error: {e}", file=sys.stderr)
+        return 2
+    return 0

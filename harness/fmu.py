@@ -1,0 +1,156 @@
+"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: extract once, capture the FMU's log, set/get by name."""
+from __future__ import annotations
+
+import shutil
+import tempfile
+from ctypes import byref, c_void_p
+from pathlib import Path
+from typing import Any
+
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.logging import addLoggerProxy
+
+from .scenario import ScenarioError
+
+
+class FmuError(Exception):
+    """An FMU refused a call; the message names the instance and carries the FMU's own log line."""
+
+    def __init__(self, message: str, status: int):
+        super().__init__(message)
+        self.status = status
+
+
+class Unpacked:
+    """An FMU archive extracted once; instances are made from it."""
+
+    def __init__(self, path: Path):
+        if not path.is_file():
+            raise ScenarioError(f"{path}: FMU file not found")
+        try:
+            self.md = read_model_description(str(path), validate=False)
+        except Exception as e:                       # fmpy raises plain exceptions for bad archives
+            raise ScenarioError(f"{path}: not a readable FMU ({e})") from None
+        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
+            raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation FMU")
+        self.path = path
+        self.dir = extract(str(path), tempfile.mkdtemp(prefix="harness-fmu-"))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+
+    def variable(self, name: str, where: str) -> Any:
+        """The model variable `name`, or a ScenarioError naming it and the FMU."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise ScenarioError(f"{where}: {self.md.modelName} has no variable '{name}'") from None
+
+    def cleanup(self) -> None:
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+class Instance:
+    """One instance of an FMU (Co-Simulation, or Model Exchange for tests), with its log in `log`."""
+
+    def __init__(self, unpacked: Unpacked, name: str, kind: str = "CS", logging_on: bool = False):
+        self.unpacked, self.name, self.md = unpacked, name, unpacked.md
+        identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
+        cls = FMU2Slave if kind == "CS" else FMU2Model
+        self.fmu = cls(guid=self.md.guid, unzipDirectory=unpacked.dir, modelIdentifier=identifier,
+                       instanceName=name)
+        self.log: list[tuple[int, str]] = []
+
+        def logger(_env, _name, status, _category, message):
+            self.log.append((status, message.decode(errors="replace")))
+
+        self._cb = fmi2CallbackFunctions()
+        self._cb.logger = fmi2CallbackLoggerTYPE(logger)
+        self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self._cb))
+        self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
+        self.used = False
+
+    @property
+    def vars(self) -> dict[str, Any]:
+        return self.unpacked.variables
+
+    def vr(self, name: str) -> int:
+        return self.vars[name].valueReference
+
+    def last_error(self) -> str:
+        errors = [m for s, m in self.log if s >= 2]
+        return errors[-1] if errors else "no message logged"
+
+    def call(self, what: str, fn, *args):
+        """Run an fmpy call; an FMI error becomes FmuError naming this instance and its log message."""
+        try:
+            return fn(*args)
+        except FMICallException as e:
+            raise FmuError(f"{self.name}: {what} failed ({e.function} returned status {e.status}): "
+                           f"{self.last_error()}", e.status) from None
+
+    def set(self, **values: Any) -> None:
+        """Set variables by name with the fmi2Set* function of their type."""
+        for name, value in values.items():
+            var = self.vars[name]
+            setter = {"Real": (self.fmu.setReal, float), "Integer": (self.fmu.setInteger, int),
+                      "Boolean": (self.fmu.setBoolean, bool)}[var.type]
+            self.call(f"setting {name} = {value!r}", setter[0], [var.valueReference], [setter[1](value)])
+
+    def get(self, name: str) -> Any:
+        var = self.vars[name]
+        getter = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Boolean": self.fmu.getBoolean}
+        return self.call(f"reading {name}", getter[var.type], [var.valueReference])[0]
+
+    def raw(self, function: str, *args: Any) -> int:
+        """Call an fmi2 function of the binary directly; raise FMICallException above fmi2Warning."""
+        status = getattr(self.fmu.dll, function)(c_void_p(self.fmu.component), *args)
+        if status > 1:
+            raise FMICallException(function, status)
+        return status
+
+    def errors(self) -> list[str]:
+        return [m for s, m in self.log if s >= 3]
+
+    def free(self) -> None:
+        self.fmu.freeInstance()
+
+
+class Pool:
+    """FMUs extracted once and instances reused across runs (reset between them)."""
+
+    def __init__(self) -> None:
+        self._unpacked: dict[Path, Unpacked] = {}
+        self._instances: dict[tuple[Path, str], Instance] = {}
+
+    def unpacked(self, path: Path) -> Unpacked:
+        if path not in self._unpacked:
+            self._unpacked[path] = Unpacked(path)
+        return self._unpacked[path]
+
+    def instance(self, path: Path, name: str) -> Instance:
+        """A fresh-state instance: new, or an earlier one after fmi2Reset."""
+        key = (path, name)
+        inst = self._instances.get(key)
+        if inst is None:
+            inst = self._instances[key] = Instance(self.unpacked(path), name)
+        elif inst.used:
+            inst.log.clear()
+            inst.call("fmi2Reset", inst.fmu.reset)
+        inst.used = True
+        return inst
+
+    def close(self) -> None:
+        for inst in self._instances.values():
+            try:
+                inst.fmu.terminate()
+            except Exception:
+                pass
+            inst.free()
+        for u in self._unpacked.values():
+            u.cleanup()
+        self._instances.clear()
+        self._unpacked.clear()

@@ -1,0 +1,93 @@
+"""ctypes binding of the native stepping loop (harness/native/cosim_loop.c, built by `make fmus`)."""
+from __future__ import annotations
+
+import ctypes as C
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .master import Wiring
+    from .scenario import Scenario
+
+LIBRARY = Path(os.environ.get("HARNESS_NATIVE_LIB",
+                              Path(__file__).resolve().parents[1] / "build" / "harness" / "libcosimloop.so"))
+_CALLS = {0: "fmi2SetReal", 1: "fmi2GetReal", 2: "fmi2DoStep"}
+_lib = None
+
+_IP, _UP, _DP, _VP = C.POINTER(C.c_int), C.POINTER(C.c_uint), C.POINTER(C.c_double), C.POINTER(C.c_void_p)
+
+
+class _Loop(C.Structure):
+    _fields_ = [("n_fmus", C.c_int), ("comp", _VP), ("do_step", _VP), ("get_real", _VP), ("set_real", _VP),
+                ("order", _IP), ("jacobi", C.c_int),
+                ("n_conn", C.c_int), ("conn_src", _IP), ("conn_dst", _IP), ("conn_src_vr", _UP),
+                ("conn_dst_vr", _UP),
+                ("n_src", C.c_int), ("src_dst", _IP), ("src_vr", _UP), ("src_values", _DP),
+                ("n_rec", C.c_int), ("rec_fmu", _IP), ("rec_vr", _UP), ("every", C.c_long), ("rec_out", _DP)]
+
+
+class _Result(C.Structure):
+    _fields_ = [("status", C.c_int), ("fmu", C.c_int), ("step", C.c_long), ("call", C.c_int)]
+
+
+def available() -> bool:
+    """Is the native loop library built?"""
+    return LIBRARY.is_file()
+
+
+def _library() -> C.CDLL:
+    global _lib
+    if _lib is None:
+        _lib = C.CDLL(str(LIBRARY))
+        _lib.cosim_run.restype = _Result
+        _lib.cosim_run.argtypes = [C.POINTER(_Loop), C.c_double, C.c_double, C.c_long, C.c_long, C.c_long]
+    return _lib
+
+
+def _array(ctype, values) -> C.Array:
+    values = list(values)
+    return (ctype * max(1, len(values)))(*values)
+
+
+def _fn(dll: C.CDLL, name: str) -> int:
+    return C.cast(getattr(dll, name), C.c_void_p).value
+
+
+class Loop:
+    """The native loop set up for one run; keeps every array it hands to C alive."""
+
+    def __init__(self, w: "Wiring", sc: "Scenario", rec: np.ndarray):
+        self.lib = _library()
+        self.rec = rec
+        fmus = [i.fmu for i in w.instances]
+        keep = self._keep = {
+            "comp": _array(C.c_void_p, [f.component for f in fmus]),
+            "do_step": _array(C.c_void_p, [_fn(f.dll, "fmi2DoStep") for f in fmus]),
+            "get_real": _array(C.c_void_p, [_fn(f.dll, "fmi2GetReal") for f in fmus]),
+            "set_real": _array(C.c_void_p, [_fn(f.dll, "fmi2SetReal") for f in fmus]),
+            "order": _array(C.c_int, range(len(fmus))),
+            "conn_src": _array(C.c_int, [c[0] for c in w.conns]),
+            "conn_src_vr": _array(C.c_uint, [c[1] for c in w.conns]),
+            "conn_dst": _array(C.c_int, [c[2] for c in w.conns]),
+            "conn_dst_vr": _array(C.c_uint, [c[3] for c in w.conns]),
+            "src_dst": _array(C.c_int, [s[0] for s in w.sources]),
+            "src_vr": _array(C.c_uint, [s[1] for s in w.sources]),
+            "rec_fmu": _array(C.c_int, [r[0] for r in w.rec]),
+            "rec_vr": _array(C.c_uint, [r[1] for r in w.rec]),
+        }
+        self.s = _Loop(n_fmus=len(fmus), jacobi=int(sc.coupling == "jacobi"), n_conn=len(w.conns),
+                       n_src=len(w.sources), n_rec=len(w.rec), every=sc.record_every,
+                       rec_out=rec.ctypes.data_as(_DP), **keep)
+
+    def run(self, t0: float, h: float, n_first: int, n_steps: int, src_values: np.ndarray,
+            final_row: int) -> tuple[int, int, str] | None:
+        """Advance a chunk; None on success, else (fmu index, step index, failing call)."""
+        src = np.ascontiguousarray(src_values, dtype=np.float64)
+        self.s.src_values = src.ctypes.data_as(_DP)
+        r = self.lib.cosim_run(C.byref(self.s), t0, h, n_first, n_steps, final_row)
+        if r.status:
+            return r.fmu, r.step, _CALLS.get(r.call, "an FMI call")
+        return None

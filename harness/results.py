@@ -1,0 +1,136 @@
+"""Metrics of a run and the files of a result folder (result.csv, metrics.json, plots)."""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .master import RunResult
+from .metrics import effort_metrics, error_metrics, observer_metrics, step_metrics
+from .scenario import ScenarioError
+
+METRIC_KEYS = ("rise_time", "settling_time", "overshoot", "sse", "iae", "ise", "itae", "peak_u", "tv_u",
+               "hgo_rms_x2", "hgo_rms_x3", "diverged_at")
+
+
+def _column(r: RunResult, role: str) -> np.ndarray | None:
+    name = r.scenario.metrics.get(role)
+    if name is None:
+        return None
+    if name not in r.columns:
+        raise ScenarioError(f"{r.name} [metrics]: {role} = '{name}' is not recorded")
+    return r.columns[name]
+
+
+def edges(t: np.ndarray, ref: np.ndarray, y0: float) -> list[tuple[int, float, float]]:
+    """Reference steps as (start index, level before, level after); the first starts at t[0] from y0."""
+    out = [(0, y0, float(ref[0]))]
+    for k in np.nonzero(np.diff(ref) != 0)[0] + 1:
+        if k < len(ref) - 1:                      # an edge at the last sample has no response yet
+            out.append((int(k), float(ref[k - 1]), float(ref[k])))
+    return out
+
+
+def compute_metrics(r: RunResult) -> dict[str, Any]:
+    """The metrics.json content: step metrics of the first reference step (and of every edge), error
+    integrals, control effort and HGO estimate errors, for the roles named in the scenario's [metrics]."""
+    t, y, ref, u = r.time, _column(r, "output"), _column(r, "reference"), _column(r, "control")
+    m: dict[str, Any] = {}
+    if y is not None and ref is not None:
+        steps = edges(t, ref, float(y[0]))
+        per_edge = []
+        for i, (k, before, after) in enumerate(steps):
+            end = steps[i + 1][0] if i + 1 < len(steps) else len(t)
+            e = step_metrics(t[k:end], y[k:end], before, after)
+            per_edge.append({"time": float(t[k]), "from": before, "to": after, **e})
+        m.update({k: per_edge[0][k] for k in ("rise_time", "settling_time", "overshoot")})
+        m.update(error_metrics(t, y, ref))
+        if len(per_edge) > 1:
+            m["edges"] = per_edge
+    if u is not None:
+        m.update(effort_metrics(u))
+    true = {k: r.columns[v] for k, v in r.scenario.metrics.get("true_states", {}).items() if v in r.columns}
+    est = {k: r.columns[v] for k, v in r.scenario.metrics.get("estimates", {}).items() if v in r.columns}
+    m.update(observer_metrics(t, true, est))
+    if "diverged_at" in r.meta:
+        m["diverged_at"] = r.meta["diverged_at"]
+        for k in ("rise_time", "settling_time", "overshoot", "sse"):
+            m[k] = float("nan")                  # not reached: the run diverged
+    return m
+
+
+def _json_safe(x: Any) -> Any:
+    if isinstance(x, float) and not math.isfinite(x):
+        return None                                    # strict JSON: NaN (never reached) becomes null
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_json_safe(v) for v in x]
+    return x
+
+
+def _replace(path: Path, write) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_csv(path: Path, r: RunResult) -> None:
+    """result.csv: 'time' first, then 'instance.variable' columns (fmpy.util.read_csv reads it)."""
+    data = np.column_stack([r.time] + [r.columns[c] for c in r.columns])
+    header = ",".join(["time", *r.columns])
+    _replace(path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g"))
+
+
+def write_json(path: Path, obj: Any) -> None:
+    _replace(path, lambda p: p.write_text(json.dumps(_json_safe(obj), indent=2) + "\n"))
+
+
+def write_text(path: Path, text: str) -> None:
+    _replace(path, lambda p: p.write_text(text))
+
+
+def prepare_dir(out: Path) -> Path:
+    """Create the output folder, or fail with one line if it cannot be written."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ScenarioError(f"{out}: output folder is not writable ({e.strerror})") from None
+    return out
+
+
+def write_run(out: Path, r: RunResult, metrics: dict[str, Any], plots: bool = True) -> None:
+    """All files of one run in `out` (each written to a temporary name, then renamed)."""
+    write_csv(out / "result.csv", r)
+    meta = {"scenario": r.name, "step": r.scenario.step, "stop_time": r.scenario.stop_time,
+            "coupling": r.scenario.coupling, "engine": r.engine, "wall_time_s": r.wall_time,
+            "us_per_step": r.us_per_step}
+    write_json(out / "metrics.json", {**metrics, "run": meta})
+    if plots:
+        from .plots import plot_run
+        plot_run(out, r)
+
+
+def table(rows: list[tuple[str, dict[str, Any]]]) -> str:
+    """Markdown table of the main metrics of several runs."""
+    keys = [k for k in METRIC_KEYS if any(k in m for _, m in rows)]
+
+    def fmt(v: Any) -> str:
+        if v is None or (isinstance(v, float) and not math.isfinite(v)):
+            return "-"
+        return f"{v:.4g}"
+    lines = ["| run | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
+    for name, m in rows:
+        lines.append(f"| {name} | " + " | ".join(fmt(m.get(k)) for k in keys) + " |")
+    return "\n".join(lines) + "\n"

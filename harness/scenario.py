@@ -1,0 +1,229 @@
+"""Scenario files (TOML): FMUs, parameters, connections, sources, experiment, recording, metrics.
+
+A scenario is checked completely before anything runs; every problem raises ScenarioError with one line
+that names the offending file, table or variable.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+COUPLINGS = ("gauss-seidel", "jacobi")
+
+
+class ScenarioError(Exception):
+    """A scenario (or a command-line override) that cannot be run; the message is one line."""
+
+
+@dataclass
+class FmuSpec:
+    """One FMU instance of the scenario."""
+    name: str
+    path: Path
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Connection:
+    """src ('instance.output') drives dst ('instance.input')."""
+    src: str
+    dst: str
+
+
+@dataclass
+class Scenario:
+    """A runnable scenario (variants already merged)."""
+    name: str
+    description: str
+    fmus: dict[str, FmuSpec]
+    connections: list[Connection]
+    sources: dict[str, dict[str, Any]]
+    start_time: float
+    stop_time: float
+    step: float
+    coupling: str
+    record_every: int
+    record: list[str] | None
+    metrics: dict[str, Any]
+    divergence_bound: float
+    on_divergence: str = "error"
+    source_file: Path | None = None
+
+    @property
+    def n_steps(self) -> int:
+        """Number of communication steps (stop - start) / step."""
+        return int(round((self.stop_time - self.start_time) / self.step))
+
+
+def split_name(qualified: str, what: str) -> tuple[str, str]:
+    """'plant.y' -> ('plant', 'y'); the variable part may itself contain dots or brackets."""
+    if not isinstance(qualified, str) or "." not in qualified:
+        raise ScenarioError(f"{what}: '{qualified}' must be 'instance.variable'")
+    inst, var = qualified.split(".", 1)
+    return inst, var
+
+
+def _number(table: dict, key: str, where: str, default: float | None = None, positive: bool = False) -> float:
+    if key not in table:
+        if default is None:
+            raise ScenarioError(f"{where}: '{key}' is missing")
+        return default
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"{where}: '{key}' must be a finite number, not {value!r}")
+    if positive and value <= 0:
+        raise ScenarioError(f"{where}: '{key}' must be > 0, not {value!r}")
+    return float(value)
+
+
+def _table(parent: dict, key: str, where: str) -> dict:
+    value = parent.get(key, {})
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where}: '{key}' must be a table")
+    return value
+
+
+def deep_merge(base: dict, override: dict) -> dict:
+    """Copy of `base` with `override` merged in (tables merged recursively, other values replaced)."""
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def parse_value(text: str) -> Any:
+    """Value of a --set override: TOML syntax (1e-3, true, "x"), else the plain string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(raw: dict, overrides: list[str]) -> dict:
+    """Apply 'instance.param=value' overrides to the raw scenario table."""
+    out = copy.deepcopy(raw)
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError(f"--set {item}: expected instance.param=value")
+        key, text = item.split("=", 1)
+        inst, param = split_name(key.strip(), f"--set {item}")
+        fmus = out.get("fmus", {})
+        if inst not in fmus:
+            raise ScenarioError(f"--set {item}: no FMU instance named '{inst}'")
+        fmus[inst].setdefault("parameters", {})[param] = parse_value(text.strip())
+    return out
+
+
+def load_raw(path: Path) -> dict:
+    """Read a scenario file as a TOML table."""
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: scenario file not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: invalid TOML: {e}") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: {e.strerror}") from None
+
+
+def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
+    """The runnable variants of a raw scenario: [(name, merged table)]; one unnamed if it has none."""
+    items = raw.get("variants")
+    base = {k: v for k, v in raw.items() if k != "variants"}
+    if items is None:
+        return [(str(raw.get("name", Path(where).stem)), base)]
+    if not isinstance(items, list) or not items:
+        raise ScenarioError(f"{where}: 'variants' must be a non-empty array of tables")
+    out, seen = [], set()
+    for i, item in enumerate(items):
+        if not isinstance(item, dict) or not isinstance(item.get("name"), str) or not item["name"]:
+            raise ScenarioError(f"{where}: variants[{i}] needs a non-empty string 'name'")
+        if item["name"] in seen:
+            raise ScenarioError(f"{where}: variant name '{item['name']}' is used twice")
+        seen.add(item["name"])
+        out.append((item["name"], deep_merge(base, {k: v for k, v in item.items() if k != "name"})))
+    return out
+
+
+def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
+    """Check a raw (merged) scenario table and turn it into a Scenario."""
+    unknown = set(raw) - {"name", "description", "experiment", "fmus", "connections", "sources", "record",
+                          "metrics"}
+    if unknown:
+        raise ScenarioError(f"{where}: unknown top-level key(s) {', '.join(sorted(unknown))}")
+    exp = _table(raw, "experiment", where)
+    w = f"{where} [experiment]"
+    start = _number(exp, "start_time", w, 0.0)
+    stop = _number(exp, "stop_time", w)
+    step = _number(exp, "step", w, positive=True)
+    if stop <= start:
+        raise ScenarioError(f"{w}: stop_time {stop} must be after start_time {start}")
+    n = (stop - start) / step
+    if abs(n - round(n)) > 1e-6 * max(1.0, n):
+        raise ScenarioError(f"{w}: step {step} does not divide stop_time - start_time = {stop - start}")
+    coupling = exp.get("coupling", "gauss-seidel")
+    if coupling not in COUPLINGS:
+        raise ScenarioError(f"{w}: coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
+    every = exp.get("record_every", 1)
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ScenarioError(f"{w}: record_every must be an integer >= 1, not {every!r}")
+    bound = _number(exp, "divergence_bound", w, 1e12, positive=True)
+    on_div = exp.get("on_divergence", "error")
+    if on_div not in ("error", "record"):
+        raise ScenarioError(f"{w}: on_divergence must be 'error' or 'record', not {on_div!r}")
+    unknown_exp = set(exp) - {"start_time", "stop_time", "step", "coupling", "record_every", "divergence_bound",
+                              "on_divergence"}
+    if unknown_exp:
+        raise ScenarioError(f"{w}: unknown key(s) {', '.join(sorted(unknown_exp))}")
+
+    fmus_raw = _table(raw, "fmus", where)
+    if not fmus_raw:
+        raise ScenarioError(f"{where}: no [fmus.<instance>] table")
+    fmus: dict[str, FmuSpec] = {}
+    for inst, spec in fmus_raw.items():
+        wf = f"{where} [fmus.{inst}]"
+        if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
+            raise ScenarioError(f"{wf}: needs a string 'path' to the .fmu")
+        params = _table(spec, "parameters", wf)
+        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params))
+
+    conns = []
+    for i, c in enumerate(raw.get("connections", [])):
+        if not isinstance(c, dict) or not isinstance(c.get("from"), str) or not isinstance(c.get("to"), str):
+            raise ScenarioError(f"{where}: connections[{i}] needs string 'from' and 'to'")
+        conns.append(Connection(c["from"], c["to"]))
+
+    sources = _table(raw, "sources", where)
+    for dst, src in sources.items():
+        if not isinstance(src, dict) or not isinstance(src.get("type"), str):
+            raise ScenarioError(f"{where} [sources]: '{dst}' needs a table with a string 'type'")
+
+    rec = _table(raw, "record", where).get("variables")
+    if rec is not None and (not isinstance(rec, list) or not all(isinstance(v, str) for v in rec)):
+        raise ScenarioError(f"{where} [record]: 'variables' must be an array of 'instance.variable' strings")
+    metrics = _table(raw, "metrics", where)
+    return Scenario(name=name, description=str(raw.get("description", "")), fmus=fmus, connections=conns,
+                    sources=dict(sources), start_time=start, stop_time=stop, step=step, coupling=coupling,
+                    record_every=every, record=rec, metrics=dict(metrics), divergence_bound=bound,
+                    on_divergence=on_div)
+
+
+def load(path: str | Path, overrides: list[str] | None = None) -> list[Scenario]:
+    """Load a scenario file (and its variants) with optional --set overrides."""
+    path = Path(path)
+    raw = load_raw(path)
+    out = []
+    for name, table in variants(raw, str(path)):
+        table = apply_overrides(table, overrides or [])          # the command line wins over variants
+        sc = build(table, name, path.parent, f"{path}" + (f" (variant {name})" if "variants" in raw else ""))
+        sc.source_file = path
+        out.append(sc)
+    return out

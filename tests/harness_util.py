@@ -1,0 +1,45 @@
+"""Helpers for harness tests: write scenario files into a temporary folder, run the CLI."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from fmuutil import FMU_DIR, ROOT
+
+PLANT_PID = f"""
+name = "plant_pid"
+[experiment]
+stop_time = 40.0
+step = 1e-3
+coupling = "jacobi"
+[fmus.plant]
+path = "{FMU_DIR / 'GlueDosingPlant.fmu'}"
+[fmus.controller]
+path = "{FMU_DIR / 'Pid.fmu'}"
+[[connections]]
+from = "plant.y_meas"
+to = "controller.y"
+[[connections]]
+from = "controller.u"
+to = "plant.u"
+[sources]
+"controller.yd" = {{ type = "constant", value = 10.0 }}
+[record]
+variables = ["plant.y", "controller.u", "controller.yd"]
+[metrics]
+output = "plant.y"
+reference = "controller.yd"
+control = "controller.u"
+"""
+
+
+def write(tmp: Path, text: str, name: str = "s.toml") -> Path:
+    path = tmp / name
+    path.write_text(text)
+    return path
+
+
+def cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """Run `python -m harness ...` as a user would."""
+    return subprocess.run([sys.executable, "-m", "harness", *args], cwd=cwd, capture_output=True, text=True)
