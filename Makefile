@@ -31,7 +31,7 @@ EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test clean
+.PHONY: all venv fmus run test bench clean
 all: fmus
 
 venv: $(STAMP)
@@ -79,6 +79,9 @@ run: fmus
 
 test: fmus
 	$(PY) -m pytest -q tests
+
+bench: fmus
+	$(PY) -m harness.bench
 
 clean:
 	rm -rf $(BUILD) results

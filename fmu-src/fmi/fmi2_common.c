@@ -238,9 +238,12 @@ static fmi2Status set_values(fmi2Component comp, const char *fn, const fmi2Value
     }
     for (size_t i = 0; i < nvr; i++) {
         double x = type == FMU_REAL ? ((const fmi2Real *)values)[i] : (double)((const fmi2Integer *)values)[i];
-        c->d.v[vr[i]] = type == FMU_BOOLEAN ? (x != 0.0) : x;
+        if (type == FMU_BOOLEAN) x = x != 0.0;
+        if (c->d.v[vr[i]] != x) {                 /* an unchanged value keeps the outputs valid */
+            c->d.v[vr[i]] = x;
+            c->d.outputs_valid = false;
+        }
     }
-    c->d.outputs_valid = false;
     return fmi2OK;
 }
 

@@ -92,9 +92,21 @@ static void unknown(int vr, const char *deps)
 
 static const char *causality[] = { "parameter", "input", "output", "local" };
 
+/* shortest decimal that reads back as the same double */
+static void shortest(char *buf, size_t n, double x)
+{
+    for (int digits = 6; digits <= 17; digits++) {
+        snprintf(buf, n, "%.*g", digits, x);
+        if (strtod(buf, NULL) == x) return;
+    }
+}
+
 static void number_attr(const char *attr, double x)
 {
-    if (fabs(x) < FMU_INF) printf(" %s=\"%.17g\"", attr, x);
+    char buf[40];
+    if (fabs(x) >= FMU_INF) return;
+    shortest(buf, sizeof buf, x);
+    printf(" %s=\"%s\"", attr, buf);
 }
 
 int main(void)
@@ -131,7 +143,11 @@ int main(void)
         if (x->m) printf(" m=\"%d\"", x->m);
         if (x->s) printf(" s=\"%d\"", x->s);
         if (x->rad) printf(" rad=\"%d\"", x->rad);
-        if (x->factor != 1.0) printf(" factor=\"%.17g\"", x->factor);
+        if (x->factor != 1.0) {
+            char buf[40];
+            shortest(buf, sizeof buf, x->factor);
+            printf(" factor=\"%s\"", buf);
+        }
         printf("/></Unit>\n");
     }
     printf("  </UnitDefinitions>\n");
@@ -144,8 +160,10 @@ int main(void)
            "    <Category name=\"logStatusFatal\" description=\"Fatal errors\"/>\n"
            "    <Category name=\"logAll\" description=\"Everything\"/>\n"
            "  </LogCategories>\n");
-    printf("  <DefaultExperiment startTime=\"0\" stopTime=\"%.17g\" stepSize=\"%.17g\"/>\n", MODEL_STOP_TIME,
-           MODEL_STEP_SIZE);
+    char stop[40], step[40];
+    shortest(stop, sizeof stop, MODEL_STOP_TIME);
+    shortest(step, sizeof step, MODEL_STEP_SIZE);
+    printf("  <DefaultExperiment startTime=\"0\" stopTime=\"%s\" stepSize=\"%s\"/>\n", stop, step);
 
     printf("  <ModelVariables>\n");
     for (int i = 0; i < FMU_NVARS; i++) {

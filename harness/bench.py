@@ -1,0 +1,117 @@
+"""Benchmark (make bench): microseconds per communication step of the harness against compute alone,
+the Python reference loop, fmpy's simulate_fmu and libcosim. Prints figures and ratios; asserts nothing."""
+from __future__ import annotations
+
+import copy
+import time
+from pathlib import Path
+
+from . import master, native, scenario
+from .fmu import Pool
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper_step.toml"
+REPEAT = 3
+
+
+def _best(fn, repeat: int = REPEAT) -> float:
+    """Smallest wall time of `repeat` calls of fn() (fn returns its own timed seconds)."""
+    return min(fn() for _ in range(repeat))
+
+
+def _harness(sc: scenario.Scenario, pool: Pool, engine: str) -> float:
+    return master.run(sc, pool, engine=engine).wall_time
+
+
+def _compute_only(sc: scenario.Scenario) -> scenario.Scenario:
+    """Same FMUs and steps, nothing connected or recorded: the native loop is then a tight fmi2DoStep loop."""
+    bare = copy.deepcopy(sc)
+    bare.connections, bare.sources, bare.record, bare.coupling = [], {}, [], "jacobi"
+    return bare
+
+
+def _plant_alone(stop: float, step: float) -> scenario.Scenario:
+    text = (f'name = "plant_alone"\n[experiment]\nstop_time = {stop}\nstep = {step}\n'
+            f'[fmus.plant]\npath = "{ROOT / "build" / "fmus" / "GlueDosingPlant.fmu"}"\n'
+            '[sources]\n"plant.u" = { type = "constant", value = 98.0 }\n[record]\nvariables = ["plant.y"]\n')
+    path = ROOT / "build" / "bench_plant.toml"
+    path.write_text(text)
+    return scenario.load(path)[0]
+
+
+def _fmpy_simulate(stop: float, step: float) -> float:
+    from fmpy import simulate_fmu
+    fmu = str(ROOT / "build" / "fmus" / "GlueDosingPlant.fmu")
+    t0 = time.perf_counter()
+    simulate_fmu(fmu, stop_time=stop, step_size=step, output_interval=step, start_values={"u": 98.0},
+                 output=["y"], fmi_type="CoSimulation")
+    return time.perf_counter() - t0
+
+
+def _libcosim(sc: scenario.Scenario) -> float | None:
+    try:
+        from fmpy import read_model_description
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimSlave import CosimLocalSlave
+    except ImportError:
+        return None
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_step_size(step_size=int(round(sc.step * 1e9)))
+    idx, vrs = {}, {}
+    for name, spec in sc.fmus.items():
+        idx[name] = ex.add_local_slave(CosimLocalSlave(fmu_path=str(spec.path), instance_name=name))
+        vrs[name] = {v.name: v for v in read_model_description(str(spec.path)).modelVariables}
+        for p, value in spec.parameters.items():
+            v = vrs[name][p]
+            setter = {"Real": ex.real_initial_value, "Integer": ex.integer_initial_value,
+                      "Boolean": ex.boolean_initial_value}[v.type]
+            setter(idx[name], v.valueReference, value)
+    for dst, src in sc.sources.items():                     # constant sources only (paper_step)
+        inst, var = dst.split(".", 1)
+        ex.real_initial_value(idx[inst], vrs[inst][var].valueReference, float(src["value"]))
+    for c in sc.connections:
+        (si, sv), (di, dv) = c.src.split(".", 1), c.dst.split(".", 1)
+        ex.connect_real_variables(idx[si], vrs[si][sv].valueReference, idx[di], vrs[di][dv].valueReference)
+    t0 = time.perf_counter()
+    ex.simulate_until(target_time=int(round(sc.stop_time * 1e9)))
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    """Print the benchmark table."""
+    sc = scenario.load(PAPER)[0]
+    n = sc.n_steps
+    pool = Pool()
+    try:
+        rows = []
+        engine = "native" if native.available() else "python"
+        compute = _best(lambda: _harness(_compute_only(sc), pool, engine)) / n * 1e6
+        harness = _best(lambda: _harness(sc, pool, engine)) / n * 1e6
+        short = copy.deepcopy(sc)
+        short.stop_time = 1.0
+        python = _best(lambda: _harness(short, pool, "python"), 1) / short.n_steps * 1e6
+        rows += [("paper_step (2 FMUs): FMU compute alone (tight fmi2DoStep loop)", compute, 1.0),
+                 (f"paper_step: harness, {engine} loop (sources, 2 connections, recording)", harness,
+                  harness / compute),
+                 ("paper_step: harness, Python reference loop", python, python / compute)]
+        lc = _libcosim(sc)
+        if lc is not None:
+            rows.append(("paper_step: libcosim (libcosimpy)", lc / n * 1e6, lc / n * 1e6 / compute))
+        plant = _plant_alone(2.0, 1e-4)
+        p_compute = _best(lambda: _harness(_compute_only(plant), pool, engine)) / plant.n_steps * 1e6
+        p_harness = _best(lambda: _harness(plant, pool, engine)) / plant.n_steps * 1e6
+        p_fmpy = _best(lambda: _fmpy_simulate(2.0, 1e-4), 1) / plant.n_steps * 1e6
+        rows += [("plant alone: compute", p_compute, 1.0), ("plant alone: harness", p_harness, p_harness / p_compute),
+                 ("plant alone: fmpy simulate_fmu", p_fmpy, p_fmpy / p_compute)]
+    finally:
+        pool.close()
+    print(f"{'measurement':<74} {'us/step':>10} {'x compute':>10}")
+    for name, us, ratio in rows:
+        print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
+    print(f"\nharness overhead over compute, paper_step: {harness - compute:.3f} us/step "
+          f"(target <= 1.5 us for two FMUs; ratio {harness / compute:.2f}, target <= 1.2)")
+
+
+if __name__ == "__main__":
+    main()
