@@ -31,7 +31,7 @@ EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench clean
+.PHONY: all venv fmus run test bench ssp clean
 all: fmus
 
 venv: $(STAMP)
@@ -79,6 +79,10 @@ run: fmus
 
 test: fmus
 	$(PY) -m pytest -q tests
+
+ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
+$(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/ssp.py $(FMUS)
+	$(PY) -m harness ssp scenarios/paper_step.toml --out $@ --name GlueDosingClosedLoop --expose plant.y
 
 bench: fmus
 	$(PY) -m harness.bench

@@ -50,32 +50,10 @@ def _fmpy_simulate(stop: float, step: float) -> float:
 
 def _libcosim(sc: scenario.Scenario) -> float | None:
     try:
-        from fmpy import read_model_description
-        from libcosimpy.CosimExecution import CosimExecution
-        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-        from libcosimpy.CosimSlave import CosimLocalSlave
+        from .crosstool import run_libcosim
     except ImportError:
         return None
-    log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_step_size(step_size=int(round(sc.step * 1e9)))
-    idx, vrs = {}, {}
-    for name, spec in sc.fmus.items():
-        idx[name] = ex.add_local_slave(CosimLocalSlave(fmu_path=str(spec.path), instance_name=name))
-        vrs[name] = {v.name: v for v in read_model_description(str(spec.path)).modelVariables}
-        for p, value in spec.parameters.items():
-            v = vrs[name][p]
-            setter = {"Real": ex.real_initial_value, "Integer": ex.integer_initial_value,
-                      "Boolean": ex.boolean_initial_value}[v.type]
-            setter(idx[name], v.valueReference, value)
-    for dst, src in sc.sources.items():                     # constant sources only (paper_step)
-        inst, var = dst.split(".", 1)
-        ex.real_initial_value(idx[inst], vrs[inst][var].valueReference, float(src["value"]))
-    for c in sc.connections:
-        (si, sv), (di, dv) = c.src.split(".", 1), c.dst.split(".", 1)
-        ex.connect_real_variables(idx[si], vrs[si][sv].valueReference, idx[di], vrs[di][dv].valueReference)
-    t0 = time.perf_counter()
-    ex.simulate_until(target_time=int(round(sc.stop_time * 1e9)))
-    return time.perf_counter() - t0
+    return run_libcosim(sc, [])[2]
 
 
 def main() -> None:

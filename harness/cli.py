@@ -88,6 +88,14 @@ def cmd_info(a: argparse.Namespace) -> None:
         u.cleanup()
 
 
+def cmd_ssp(a: argparse.Namespace) -> None:
+    from .ssp import export
+    scs = load(a.scenario, a.set)
+    if len(scs) != 1:
+        raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; an SSP holds one system")
+    print(export(scs[0], Path(a.out), a.name or scs[0].name, a.expose))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input or a failed run)."""
     p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.")
@@ -109,6 +117,14 @@ def main(argv: list[str] | None = None) -> int:
     i = sub.add_parser("info", help="print the variables of an FMU")
     i.add_argument("fmu")
     i.set_defaults(fn=cmd_info)
+    s = sub.add_parser("ssp", help="export a scenario as an SSP 1.0 package")
+    s.add_argument("scenario")
+    s.add_argument("--out", required=True, help="the .ssp file to write")
+    s.add_argument("--name", help="system name (default: the scenario name)")
+    s.add_argument("--expose", action="append", default=[], metavar="INSTANCE.OUTPUT",
+                   help="an unconnected output to expose as a connector, repeatable")
+    s.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    s.set_defaults(fn=cmd_ssp)
     a = p.parse_args(argv)
     try:
         a.fn(a)

@@ -47,8 +47,9 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
         return fmu_error(c, "fmi2DoStep: communicationStepSize %g needs more than %g internal steps of "
                          "solver_step = %g s", H, FMU_MAX_SUBSTEPS, hmax);
 
-    /* full sub-steps of hmax, then a shorter last one; sub-step ends are tc + i*hmax
-     * (never accumulated) and the last one is tc + H exactly */
+    /* full sub-steps of hmax, then a shorter last one. Step lengths come from H and hmax
+     * alone (not from differences of time values), so the result does not depend on how the
+     * importer rounds tc; sub-step times are tc + i*hmax (never accumulated), the last is tc + H. */
     long n_full = (long)floor(H / hmax);
     double rest = H - (double)n_full * hmax;
     long n = n_full + (rest > 1e-9 * hmax || n_full == 0 ? 1 : 0);
@@ -59,11 +60,10 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
     memcpy(backup, c->d.v, sizeof backup);
     fmu_get_states(c, x);
     for (long i = 0; i < n; i++) {
-        double t0 = tc + (double)i * hmax;
-        double t1 = (i == n - 1) ? tc + H : tc + (double)(i + 1) * hmax;
-        rk4(c, t0, t1 - t0, x);
+        const bool last = i == n - 1;
+        rk4(c, tc + (double)i * hmax, last ? H - (double)(n - 1) * hmax : hmax, x);
         fmu_set_states(c, x);
-        c->d.time = t1;
+        c->d.time = last ? tc + H : tc + (double)(i + 1) * hmax;
         if (model_step_done(c) != fmi2OK) return fmi2Error;
     }
     fmu_update(c);
