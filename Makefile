@@ -31,7 +31,7 @@ EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp clean
+.PHONY: all venv fmus run test bench ssp container clean
 all: fmus
 
 venv: $(STAMP)
@@ -83,6 +83,10 @@ test: fmus
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
 $(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/ssp.py $(FMUS)
 	$(PY) -m harness ssp scenarios/paper_step.toml --out $@ --name GlueDosingClosedLoop --expose plant.y
+
+container: $(BUILD)/container/GlueDosingClosedLoop.fmu
+$(BUILD)/container/GlueDosingClosedLoop.fmu: scenarios/closed_loop_container.toml harness/container.py $(FMUS)
+	$(PY) -m harness container scenarios/closed_loop_container.toml --out $@ --name GlueDosingClosedLoop
 
 bench: fmus
 	$(PY) -m harness.bench

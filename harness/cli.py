@@ -96,6 +96,14 @@ def cmd_ssp(a: argparse.Namespace) -> None:
     print(export(scs[0], Path(a.out), a.name or scs[0].name, a.expose))
 
 
+def cmd_container(a: argparse.Namespace) -> None:
+    from .container import build
+    scs = load(a.scenario, a.set)
+    if len(scs) != 1:
+        raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; a container holds one system")
+    print(build(scs[0], Path(a.out), a.name or scs[0].name))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input or a failed run)."""
     p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.")
@@ -125,6 +133,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="an unconnected output to expose as a connector, repeatable")
     s.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
     s.set_defaults(fn=cmd_ssp)
+    k = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmpy container)")
+    k.add_argument("scenario")
+    k.add_argument("--out", required=True, help="the .fmu file to write")
+    k.add_argument("--name", help="model name (default: the scenario name)")
+    k.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    k.set_defaults(fn=cmd_container)
     a = p.parse_args(argv)
     try:
         a.fn(a)

@@ -117,3 +117,24 @@ def test_source_fmu_rebuilds_from_sources_alone(tmp_path, model):
     b = simulate_fmu(str(rebuilt), stop_time=1.0, step_size=1e-3, start_values=inputs)
     for name in a.dtype.names:
         np.testing.assert_array_equal(a[name], b[name])
+
+
+def test_closed_loop_as_one_container_fmu_equals_the_jacobi_run(tmp_path, pool):
+    """fmpy's container FMU (stretch goal): valid, and the same trajectory as the harness's Jacobi order."""
+    from fmpy.validation import validate_fmu
+    from harness import container
+    sc = scenario.load(ROOT / "scenarios" / "closed_loop_container.toml")[0]
+    sc.stop_time, sc.record_every = 1.0, 1
+    fmu = container.build(sc, tmp_path / "Loop.fmu", "Loop")
+    assert validate_fmu(str(fmu)) == []
+    r = simulate_fmu(str(fmu), stop_time=1.0, step_size=sc.step, output_interval=sc.step, output=["plant.y"])
+    y = master.run(sc, pool).columns["plant.y"]
+    k = np.round(r["time"] / sc.step).astype(int)
+    np.testing.assert_array_equal(r["plant.y"], y[k])
+
+
+def test_container_refuses_integer_parameters(tmp_path):
+    from harness import container
+    sc = paper()
+    with pytest.raises(scenario.ScenarioError, match="disturbance is Integer"):
+        container.build(sc, tmp_path / "x.fmu", "x")
