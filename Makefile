@@ -31,7 +31,7 @@ EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp container clean
+.PHONY: all venv fmus run test bench ssp container fuzz memcheck clean
 all: fmus
 
 venv: $(STAMP)
@@ -71,13 +71,38 @@ $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
+# the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind
+SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+define FUZZ_RULES
+$(BUILD)/fuzz/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+	@mkdir -p $$(@D)
+	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
+	  -Icontroller/common -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
+$(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+	@mkdir -p $$(@D)
+	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
+	  -Icontroller/common -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
+endef
+$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m))))
+FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m))
+FUZZ_SEEDS ?= 1 2 3
+FUZZ_CALLS ?= 200000
+
+fuzz: $(FUZZERS)
+	@for m in $(MODELS); do for s in $(FUZZ_SEEDS); do $(BUILD)/fuzz/$$m $$s $(FUZZ_CALLS) || exit 1; done; done
+
+memcheck: $(foreach m,$(MODELS),$(BUILD)/memcheck/$(m))
+	@for m in $(MODELS); do \
+	  valgrind -q --leak-check=full --errors-for-leak-kinds=definite,indirect --error-exitcode=1 \
+	    $(BUILD)/memcheck/$$m --cycles 10000 || exit 1; done
+
 run: fmus
 	$(PY) -m harness run scenarios/paper_step.toml --out results/paper_step
 	$(PY) -m harness run scenarios/paper_square.toml --out results/paper_square
 	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
-test: fmus
+test: fmus $(FUZZERS)
 	$(PY) -m pytest -q tests
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp

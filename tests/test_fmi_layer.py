@@ -157,7 +157,7 @@ def test_non_finite_inputs_are_refused(value):
     inst.free()
 
 
-@pytest.mark.parametrize("h", [math.nan, math.inf, 0.0, -1.0, 1e300])
+@pytest.mark.parametrize("h", [math.nan, math.inf, 0.0, -1.0, 1e300, 1e5])
 def test_bad_step_sizes_are_refused_immediately(h):
     inst = Fmu("GlueDosingPlant").init()
     expect_error(inst, lambda: inst.fmu.doStep(0.0, h), "fmi2DoStep")

@@ -168,6 +168,11 @@ BAD = [
      "driven twice"),
     ("unknown instance", lambda t: t.replace('from = "controller.u"', 'from = "ctrl.u"'), "no FMU instance"),
     ("bad coupling", lambda t: t.replace('"jacobi"', '"zigzag"'), "coupling"),
+    ("unknown top-level key", lambda t: "colour = 1\n" + t, "unknown top-level key"),
+    ("unknown experiment key", lambda t: t.replace("step = 1e-3", "step = 1e-3\nstpo_time = 3"), "stpo_time"),
+    ("record a non-Real", lambda t: t.replace('variables = ["plant.y"', 'variables = ["plant.disturbance", "plant.y"'),
+     "only Real"),
+    ("bad source", lambda t: t.replace('type = "constant", value = 10.0', 'type = "wobble"'), "unknown source type"),
     ("FMU refuses a value", lambda t: t.replace("[sources]", "[fmus.controller.parameters]\nTf = -1.0\n[sources]"),
      "Tf"),
 ]

@@ -38,7 +38,7 @@ static void rk4(FmuInstance *c, double t, double h, double *x)
     for (int i = 0; i < FMU_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-#define FMU_MAX_SUBSTEPS 1e9
+#define FMU_MAX_SUBSTEPS 1e7     /* ~1 s of work: refuse rather than hang the importer */
 
 fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
 {
