@@ -56,6 +56,30 @@ def _libcosim(sc: scenario.Scenario) -> float | None:
     return run_libcosim(sc, [])[2]
 
 
+def sweep_scaling() -> list[tuple[str, float, float]]:
+    """Runs per second of scenarios/robustness.toml (200 runs) with 1 and 2 local workers."""
+    import tempfile
+    from .sweep import run_sweep
+    path = ROOT / "scenarios" / "robustness.toml"
+    rates = {}
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as d:
+            s = run_sweep(path, Path(d) / "out", workers=workers, quiet=True)
+            rates[workers] = s["timing"]["runs_executed"] / s["timing"]["exec_s"]
+            startup = s["timing"]["startup_s"]
+    sc = scenario.load(path)[0]
+    pool = Pool()
+    try:
+        single = _best(lambda: _harness(sc, pool, "native"))
+    finally:
+        pool.close()
+    return [("robustness sweep, 1 worker: runs/s", rates[1], 1.0),
+            ("robustness sweep, 2 workers: runs/s", rates[2], rates[2] / rates[1]),
+            ("single harness run of the same scenario: s/run (in process)", single, 1.0),
+            ("sweep overhead per run, 1 worker: s", 1 / rates[1] - single, (1 / rates[1]) / single),
+            ("local cluster start-up: s", startup, 1.0)]
+
+
 def main() -> None:
     """Print the benchmark table."""
     sc = scenario.load(PAPER)[0]
@@ -89,6 +113,10 @@ def main() -> None:
         print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
     print(f"\nharness overhead over compute, paper_step: {harness - compute:.3f} us/step "
           f"(target <= 1.5 us for two FMUs; ratio {harness / compute:.2f}, target <= 1.2)")
+    print(f"\n{'sweep':<74} {'value':>10} {'ratio':>10}")
+    for name, value, ratio in sweep_scaling():
+        print(f"{name:<74} {value:10.4f} {ratio:10.2f}")
+    print("(target: 2 workers >= 1.8x the runs/s of 1 worker on this 2-core machine)")
 
 
 if __name__ == "__main__":

@@ -104,6 +104,15 @@ def cmd_container(a: argparse.Namespace) -> None:
     print(build(scs[0], Path(a.out), a.name or scs[0].name))
 
 
+def cmd_sweep(a: argparse.Namespace) -> None:
+    from .sweep import run_sweep
+    s = run_sweep(a.scenario, a.out, scheduler=a.scheduler, workers=a.workers, overrides=a.set,
+                  stop_after=a.stop_after, quiet=a.quiet)
+    print(f"{s['runs_done']}/{s['runs_total']} runs: {s['ok']} ok, {s['failed']} failed, {s['diverged']} diverged; "
+          f"settled within 2 %: {100 * s['share_settled_2pct']:.1f} %; meeting the claims: "
+          f"{100 * s['share_meeting_claims']:.1f} %  ({a.out}/summary.md)")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input or a failed run)."""
     p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.")
@@ -139,6 +148,15 @@ def main(argv: list[str] | None = None) -> int:
     k.add_argument("--name", help="model name (default: the scenario name)")
     k.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
     k.set_defaults(fn=cmd_container)
+    w = sub.add_parser("sweep", help="run a [sweep] of a scenario on Dask (local cluster by default)")
+    w.add_argument("scenario")
+    w.add_argument("--out", required=True, help="output folder (resumes a sweep already there)")
+    w.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    w.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    w.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    w.add_argument("--stop-after", type=int, metavar="N", help="run at most N more runs, then stop")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(fn=cmd_sweep)
     a = p.parse_args(argv)
     try:
         a.fn(a)

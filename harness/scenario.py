@@ -156,7 +156,7 @@ def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
 def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     """Check a raw (merged) scenario table and turn it into a Scenario."""
     unknown = set(raw) - {"name", "description", "experiment", "fmus", "connections", "sources", "record",
-                          "metrics"}
+                          "metrics", "sweep"}                  # [sweep] is read by harness.sweep only
     if unknown:
         raise ScenarioError(f"{where}: unknown top-level key(s) {', '.join(sorted(unknown))}")
     exp = _table(raw, "experiment", where)
