@@ -65,20 +65,21 @@ class RunResult:
         return self.wall_time / max(1, self.scenario.n_steps) * 1e6
 
 
-def _check_type(inst: Instance, var: Any, value: Any, where: str) -> Any:
+def _check_type(inst: str, var: Any, value: Any, where: str) -> None:
+    """The value of a [parameters] entry must match the variable's FMI type."""
     if var.type == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ScenarioError(f"{where}: {inst.name}.{var.name} is Real, got {value!r}")
-        return float(value)
+            raise ScenarioError(f"{where}: {inst}.{var.name} is Real, got {value!r}")
+        return
     if var.type == "Integer":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{where}: {inst.name}.{var.name} is Integer, got {value!r}")
-        return value
+            raise ScenarioError(f"{where}: {inst}.{var.name} is Integer, got {value!r}")
+        return
     if var.type == "Boolean":
         if not isinstance(value, bool):
-            raise ScenarioError(f"{where}: {inst.name}.{var.name} is Boolean (true/false), got {value!r}")
-        return value
-    raise ScenarioError(f"{where}: {inst.name}.{var.name} has type {var.type}, which cannot be set")
+            raise ScenarioError(f"{where}: {inst}.{var.name} is Boolean (true/false), got {value!r}")
+        return
+    raise ScenarioError(f"{where}: {inst}.{var.name} has type {var.type}, which cannot be set")
 
 
 def resolve(sc: Scenario, pool: Pool) -> Wiring:
@@ -134,10 +135,8 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
             if v.causality not in ("parameter", "input") and v.initial != "exact":
                 raise ScenarioError(f"{where} [fmus.{n}.parameters]: {n}.{p} is a {v.causality} variable "
                                     "without a start value and cannot be set")
+            _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
     instances = [pool.instance(sc.fmus[n].path, n) for n in names]
-    for i, n in enumerate(names):
-        for p, value in sc.fmus[n].parameters.items():
-            _check_type(instances[i], instances[i].vars[p], value, f"{where} [fmus.{n}.parameters]")
     return Wiring(names, instances, conns, sources, record, rec)
 
 

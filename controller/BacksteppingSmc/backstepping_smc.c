@@ -37,8 +37,7 @@ void model_initialize(FmuInstance *c) { reference_initialize(c); }
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
     (void)t;
-    double u_applied = c->type == fmi2CoSimulation ? V(u) : control_law(c, x).u;
-    hgo_derivatives(c, &x[XI_xhat1], u_applied, &dx[XI_xhat1]);
+    hgo_derivatives(c, &x[XI_xhat1], hgo_input(c, control_law(c, x).u), &dx[XI_xhat1]);
     reference_derivatives(c, x, dx);
 }
 
@@ -54,10 +53,4 @@ void model_outputs(FmuInstance *c)
     V(x2bar) = l.x2bar;
     V(x3bar) = l.x3bar;
     V(yd_f) = l.ref.r;
-}
-
-fmi2Status model_step_done(FmuInstance *c)
-{
-    (void)c;
-    return fmi2OK;
 }

@@ -15,11 +15,7 @@
 #define HAS_REFERENCE_DERIVATIVES 1
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
-    CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    SWITCHING_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     OUT(z1, "L/min", "First error z1 = x1 - yd", NULL) \
     OUT(z2, "L/min/s", "Second error z2 = x2 - x2bar", NULL) \
     OUT(z3, "L/min/s2", "Third error (sliding surface) z3 = x3 - x3bar", NULL) \

@@ -14,11 +14,7 @@
 #define HAS_REFERENCE_DERIVATIVES 1
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
-    CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
-    SWITCHING_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     ST(x2d, OUTPUT, 100.0, "L/min/s", "First filter output x_2d (eq. 26)") \
     ST(x3d, OUTPUT, 1000.0, "L/min/s2", "Second filter output x_3d (eq. 31)") \
     DER(x2d, "L/min/s2", "Derivative of x_2d (eq. 26)", NULL) \

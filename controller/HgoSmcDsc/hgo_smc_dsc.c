@@ -45,9 +45,7 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
     (void)t;
     Law l = control_law(c, x);
-    /* a sampled controller (Co-Simulation) feeds the observer the u it applied over the step */
-    double u_applied = c->type == fmi2CoSimulation ? V(u) : l.u;
-    hgo_derivatives(c, &x[XI_xhat1], u_applied, &dx[XI_xhat1]);
+    hgo_derivatives(c, &x[XI_xhat1], hgo_input(c, l.u), &dx[XI_xhat1]);
     dx[XI_x2d] = l.dx2d;
     dx[XI_x3d] = l.dx3d;
     reference_derivatives(c, x, dx);
@@ -65,10 +63,4 @@ void model_outputs(FmuInstance *c)
     V(z2) = l.z2;
     V(z3) = l.z3;
     V(yd_f) = l.ref.r;
-}
-
-fmi2Status model_step_done(FmuInstance *c)
-{
-    (void)c;
-    return fmi2OK;
 }

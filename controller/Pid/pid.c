@@ -41,9 +41,3 @@ void model_outputs(FmuInstance *c)
     V(e) = l.e;
     V(yd_f) = l.ref.r;
 }
-
-fmi2Status model_step_done(FmuInstance *c)
-{
-    (void)c;
-    return fmi2OK;
-}

@@ -20,6 +20,9 @@ int hgo_hurwitz(double alpha1, double alpha2, double alpha3);
 fmi2Status hgo_check(FmuInstance *c);
 /* eq. 18: dxhat from the estimate xhat, the held measurement y and the applied u */
 void hgo_derivatives(const FmuInstance *c, const double *xhat, double u, double *dxhat);
+/* the u the observer is fed: in Co-Simulation the u applied over the step (the held
+ * output, as a sampled controller knows it), in Model Exchange the current law u_now */
+double hgo_input(const FmuInstance *c, double u_now);
 /* estimates the control law uses: xhat, saturated if sat_xhat (Khalil & Praly) */
 void hgo_estimates(const FmuInstance *c, const double *xhat, double *xs);
 /* nominal f(x) of eq. 16 */

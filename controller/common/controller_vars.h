@@ -51,6 +51,14 @@
     P(xhat_max2, 100.0, 1e-12, 1e12, "L/min/s", "Saturation level of xhat2 (with sat_xhat)") \
     P(xhat_max3, 1000.0, 1e-12, 1e12, "L/min/s2", "Saturation level of xhat3 (with sat_xhat)")
 
+/* everything the two sliding-mode controllers share */
+#define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
+    CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    SWITCHING_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
+
 /* switching term of the sliding-mode step */
 #define SWITCHING_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     P(eta, 4.0, 0.0, 1e12, "L/min/s3", "Switching gain eta >= sup|D| (eq. 35)") \

@@ -34,6 +34,11 @@ void hgo_derivatives(const FmuInstance *c, const double *xhat, double u, double 
     dxhat[2] = hgo_f(c, xhat) + V(g) * u + h3 * e;     /* F^(xhat, u) = f(xhat) + g u */
 }
 
+double hgo_input(const FmuInstance *c, double u_now)
+{
+    return c->type == fmi2CoSimulation ? V(u) : u_now;
+}
+
 void hgo_estimates(const FmuInstance *c, const double *xhat, double *xs)
 {
     if (V(sat_xhat) != 0.0) {

@@ -7,7 +7,7 @@
 enum { FMU_ANY, FMU_ONLY_CS, FMU_ONLY_ME };
 
 /* Logs why the call is refused, moves to the error state, returns fmi2Error. */
-fmi2Status fmu_illegal(FmuInstance *c, const char *fn, int allowed, int iface);
+fmi2Status fmu_illegal(FmuInstance *c, const char *fn, int iface);
 
 /* Start of every fmi2 function taking an instance: NULL/freed instance, the
  * interface type, and the call-sequence state are checked here. */
@@ -17,6 +17,6 @@ fmi2Status fmu_illegal(FmuInstance *c, const char *fn, int allowed, int iface);
     if (!(c->d.mode & (allowed)) ||                                                         \
         ((iface) == FMU_ONLY_CS && c->type != fmi2CoSimulation) ||                          \
         ((iface) == FMU_ONLY_ME && c->type != fmi2ModelExchange))                           \
-        return fmu_illegal(c, fn, (allowed), (iface))
+        return fmu_illegal(c, fn, (iface))
 
 #endif

@@ -21,14 +21,13 @@ static const char *mode_name(int mode)
     }
 }
 
-fmi2Status fmu_illegal(FmuInstance *c, const char *fn, int allowed, int iface)
+fmi2Status fmu_illegal(FmuInstance *c, const char *fn, int iface)
 {
     if (c->d.mode == FMU_FATAL) return fmi2Fatal;
     if (iface == FMU_ONLY_CS && c->type != fmi2CoSimulation)
         return fmu_error(c, "%s: only available for Co-Simulation, not in a Model Exchange instance", fn);
     if (iface == FMU_ONLY_ME && c->type != fmi2ModelExchange)
         return fmu_error(c, "%s: only available for Model Exchange, not in a Co-Simulation instance", fn);
-    (void)allowed;
     return fmu_error(c, "%s: illegal call sequence: not allowed in state %s", fn, mode_name(c->d.mode));
 }
 

@@ -39,7 +39,9 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUS
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!enterEventMode || !terminateSimulation)
         return fmu_error(c, "fmi2CompletedIntegratorStep: NULL argument");
+#ifdef MODEL_HAS_STEP_DONE
     if (model_step_done(c) != fmi2OK) return fmi2Error;
+#endif
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;

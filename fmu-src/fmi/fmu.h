@@ -56,8 +56,9 @@ void model_initialize(FmuInstance *c);
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx);
 /* Outputs at c->d.time from the states and inputs in c->d.v. */
 void model_outputs(FmuInstance *c);
-/* End of an accepted integration step (CS sub-step, ME completed step);
- * returns fmi2Error (after fmu_error) if the model cannot go on. */
+/* Optional (a config.h defining MODEL_HAS_STEP_DONE): end of an accepted
+ * integration step (CS sub-step, ME completed step); returns fmi2Error
+ * (after fmu_error) if the model cannot go on. */
 fmi2Status model_step_done(FmuInstance *c);
 
 /* ---- services of the layer ----------------------------------------------- */

@@ -64,7 +64,9 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
         rk4(c, tc + (double)i * hmax, last ? H - (double)(n - 1) * hmax : hmax, x);
         fmu_set_states(c, x);
         c->d.time = last ? tc + H : tc + (double)(i + 1) * hmax;
+#ifdef MODEL_HAS_STEP_DONE
         if (model_step_done(c) != fmi2OK) return fmi2Error;
+#endif
     }
     fmu_update(c);
 
