@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-from ctypes import byref, c_void_p
+from ctypes import c_void_p
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +11,6 @@ from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
 
 from .scenario import ScenarioError
 
@@ -65,11 +64,14 @@ class Instance:
         def logger(_env, _name, status, _category, message):
             self.log.append((status, message.decode(errors="replace")))
 
+        # Our own logger per instance, without fmpy's addLoggerProxy: that proxy keeps ONE global target, so
+        # with several instances every message goes to the last registered logger, and to freed memory once
+        # that instance is gone. Without it, messages are received unformatted (a printf-style message of a
+        # third-party FMU shows its format string); ours are formatted in the FMU.
         self._cb = fmi2CallbackFunctions()
         self._cb.logger = fmi2CallbackLoggerTYPE(logger)
         self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self._cb))
         self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
         self.used = False
 

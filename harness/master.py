@@ -20,7 +20,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -236,8 +236,7 @@ def _fmu_failure(sc: Scenario, w: Wiring, rec: np.ndarray, times: np.ndarray, n:
     raise RunError(f"{sc.name}: {w.names[f]}: {call} failed at t = {t_fail:.6g} s: {message}")
 
 
-def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
-        on_progress: Callable[[float], None] | None = None) -> RunResult:
+def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) -> RunResult:
     """Run one scenario with FMUs from `pool`; engine 'native', 'python' or 'auto' (native if built)."""
     w = resolve(sc, pool)
     if engine == "auto":
@@ -268,8 +267,8 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
             failure = _python_chunk(sc, w, n, m, src, rec, final_row)
         try:
             if failure is None:      # rows of the points n .. n + m - 1 (and the final row) are written now
-                _check_divergence(sc, w, rec, slice(n // every, n_rows if final_row >= 0 else (n + m - 1) // every + 1),
-                                  times)
+                last = n_rows if final_row >= 0 else (n + m - 1) // every + 1
+                _check_divergence(sc, w, rec, slice(n // every, last), times)
             else:
                 _fmu_failure(sc, w, rec, times, n, failure)
         except Diverged as d:
@@ -279,8 +278,6 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
             break
         n += m
         now = time.perf_counter()
-        if on_progress:
-            on_progress(n / N)
         if progress and now - last_print > 1.0:
             eta = (now - start) / n * (N - n)
             print(f"\r{sc.name}: {100 * n / N:5.1f} %  t = {sc.start_time + n * sc.step:.4g} s  "

@@ -264,3 +264,16 @@ def test_every_variable_is_documented_in_the_readme(model):
     missing = [v.name for v in read_model_description(str(fmu_path(model))).modelVariables
                if not v.name.startswith("der(") and f"`{v.name}`" not in readme and v.name not in ranges]
     assert not missing, missing
+
+
+def test_log_messages_reach_the_logger_of_their_own_instance():
+    """Each instance keeps its own logger, also while others come and go (regression: fmpy's logger proxy
+    has one global target, which sent messages to the newest instance and crashed once it was freed)."""
+    a = Fmu("GlueDosingPlant", name="a").init()
+    for _ in range(3):
+        Fmu("GlueDosingPlant", name="tmp").free()        # newer instances, registered after a, then freed
+    import gc
+    gc.collect()
+    expect_error(a, lambda: a.fmu.doStep(0.0, -1.0), "communicationStepSize")
+    assert any("communicationStepSize" in m for m in a.errors())
+    a.free()
