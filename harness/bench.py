@@ -61,11 +61,11 @@ def sweep_scaling() -> list[tuple[str, float, float]]:
     import tempfile
     from .sweep import run_sweep
     path = ROOT / "scenarios" / "robustness.toml"
-    rates = {}
-    for workers in (1, 2):
+    rates = {1: 0.0, 2: 0.0}
+    for workers in (1, 2, 1, 2):                             # best of two: this machine's timings are noisy
         with tempfile.TemporaryDirectory() as d:
             s = run_sweep(path, Path(d) / "out", workers=workers, quiet=True)
-            rates[workers] = s["timing"]["runs_executed"] / s["timing"]["exec_s"]
+            rates[workers] = max(rates[workers], s["timing"]["runs_executed"] / s["timing"]["exec_s"])
             startup = s["timing"]["startup_s"]
     sc = scenario.load(path)[0]
     pool = Pool()

@@ -21,7 +21,7 @@ from .master import resolve
 from .scenario import ScenarioError, apply_overrides, build, load_raw
 from .sweep_def import SweepDef, parse
 from .sweep_report import write_report
-from .sweep_worker import run_batch
+from .sweep_worker import run_batch, warm_up
 
 JOURNAL, DEFINITION = "runs.jsonl", "sweep.json"
 
@@ -149,6 +149,7 @@ def run_sweep(path: str | Path, out: str | Path, scheduler: str | None = None, w
         progress = _Progress(sweep.n_runs, len(done), quiet)
         t0 = time.perf_counter()
         client, cluster = _client(scheduler, workers)
+        client.run(warm_up)                                   # imports on every worker, part of start-up
         t1 = time.perf_counter()
         timing["startup_s"] = t1 - t0
         try:

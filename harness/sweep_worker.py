@@ -45,6 +45,12 @@ def _fmu_file(name: str, blob: bytes) -> Path:
     return path
 
 
+def warm_up() -> bool:
+    """Import what a run needs (numpy, fmpy, the harness) before the first batch arrives."""
+    from . import results  # noqa: F401
+    return True
+
+
 def with_parameters(raw: dict, params: dict[str, Any]) -> dict:
     """Copy of a raw scenario table with 'instance.param' values set."""
     out = copy.deepcopy(raw)
