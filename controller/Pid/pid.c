@@ -32,10 +32,8 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
     reference_derivatives(c, x, dx);
 }
 
-void model_outputs(FmuInstance *c)
+void model_outputs(FmuInstance *c, const double *x)
 {
-    double x[FMU_NX];
-    fmu_get_states(c, x);
     Law l = control_law(c, x);
     V(u) = l.u;
     V(e) = l.e;

@@ -54,8 +54,8 @@ fmi2Status model_check(FmuInstance *c);
 void model_initialize(FmuInstance *c);
 /* dx = f(t, x) with x, dx in state order (XI_*); inputs are read from c->d.v. */
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx);
-/* Outputs at c->d.time from the states and inputs in c->d.v. */
-void model_outputs(FmuInstance *c);
+/* Outputs at c->d.time from the states x (state order, XI_*) and the inputs in c->d.v. */
+void model_outputs(FmuInstance *c, const double *x);
 /* Optional (a config.h defining MODEL_HAS_STEP_DONE): end of an accepted
  * integration step (CS sub-step, ME completed step); returns fmi2Error
  * (after fmu_error) if the model cannot go on. */

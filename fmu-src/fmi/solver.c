@@ -18,8 +18,8 @@ void fmu_update(FmuInstance *c)
 {
     if (c->d.outputs_valid) return;
     double x[FMU_NX + 1], dx[FMU_NX + 1];
-    model_outputs(c);                        /* first: a sampled controller's held u is an output */
     fmu_get_states(c, x);
+    model_outputs(c, x);                     /* first: a sampled controller's held u is an output */
     model_derivatives(c, c->d.time, x, dx);
     for (int i = 0; i < FMU_NX; i++) c->d.v[fmu_states[i].derivative] = dx[i];
     c->d.outputs_valid = true;

@@ -63,13 +63,13 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
     dx[XI_x1] = (V(K_b) * x[XI_motor_speed] - x[XI_x1]) / V(T_b);                        /* eq. 7/10 */
 }
 
-void model_outputs(FmuInstance *c)
+void model_outputs(FmuInstance *c, const double *x)
 {
     const double t = c->d.time;
-    double dspeed = (V(K_d) * V(converter_freq) - V(motor_speed)) / V(T_d);
-    V(x2) = (V(K_b) * V(motor_speed) - V(x1)) / V(T_b);
+    double dspeed = (V(K_d) * x[XI_converter_freq] - x[XI_motor_speed]) / V(T_d);
+    V(x2) = (V(K_b) * x[XI_motor_speed] - x[XI_x1]) / V(T_b);
     V(x3) = (V(K_b) * dspeed - V(x2)) / V(T_b);
-    V(y) = (V(dead_time) > 0.0 && c->delay.n > 0) ? delay_value(&c->delay, t - V(dead_time)) : V(x1);
+    V(y) = (V(dead_time) > 0.0 && c->delay.n > 0) ? delay_value(&c->delay, t - V(dead_time)) : x[XI_x1];
     V(y_meas) = V(y);
     if (V(noise_sd) > 0.0)
         V(y_meas) += V(noise_sd) * noise_normal((uint64_t)V(noise_seed), noise_index(t, V(noise_period)));
