@@ -21,6 +21,7 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
+from .files import write_atomic
 from .scenario import Scenario, ScenarioError, split_name
 
 
@@ -83,9 +84,7 @@ def build(sc: Scenario, out: Path, name: str) -> Path:
     work = Path(tempfile.mkdtemp(prefix="container-"))
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(f".{out.name}.tmp")
-        create_container_fmu(cfg, work, tmp)                 # fmpy empties `work` and builds in it
-        tmp.replace(out)
+        write_atomic(out, lambda tmp: create_container_fmu(cfg, work, tmp))   # fmpy empties `work`, builds there
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return out

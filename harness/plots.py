@@ -9,12 +9,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from .master import RunResult  # noqa: E402
-from .results import _replace  # noqa: E402
+from .files import write_atomic  # noqa: E402
 
 
 def _save(fig, path: Path) -> None:
     fig.tight_layout()
-    _replace(path, lambda p: fig.savefig(p, dpi=110, format="png"))
+    write_atomic(path, lambda p: fig.savefig(p, dpi=110, format="png"))
     plt.close(fig)
 
 

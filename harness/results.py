@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .files import write_atomic
 from .master import RunResult
 from .metrics import effort_metrics, error_metrics, observer_metrics, step_metrics
 from .scenario import ScenarioError
@@ -73,29 +74,19 @@ def _json_safe(x: Any) -> Any:
     return x
 
 
-def _replace(path: Path, write) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def write_csv(path: Path, r: RunResult) -> None:
     """result.csv: 'time' first, then 'instance.variable' columns (fmpy.util.read_csv reads it)."""
     data = np.column_stack([r.time] + [r.columns[c] for c in r.columns])
     header = ",".join(["time", *r.columns])
-    _replace(path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g"))
+    write_atomic(path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g"))
 
 
 def write_json(path: Path, obj: Any) -> None:
-    _replace(path, lambda p: p.write_text(json.dumps(_json_safe(obj), indent=2) + "\n"))
+    write_atomic(path, lambda p: p.write_text(json.dumps(_json_safe(obj), indent=2) + "\n"))
 
 
 def write_text(path: Path, text: str) -> None:
-    _replace(path, lambda p: p.write_text(text))
+    write_atomic(path, lambda p: p.write_text(text))
 
 
 def prepare_dir(out: Path) -> Path:

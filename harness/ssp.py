@@ -10,6 +10,7 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from .files import write_atomic
 from .fmu import Unpacked
 from .scenario import Scenario, ScenarioError, split_name
 
@@ -86,13 +87,13 @@ def export(sc: Scenario, out: Path, system: str, extra: list[str] | None = None)
     finally:
         for m in models.values():
             m.cleanup()
+    def write(tmp: Path) -> None:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", ssd)
+            z.writestr(f"resources/{ssv}", values)
+            for spec, name in zip(sc.fmus.values(), names):
+                if f"resources/{name}" not in z.namelist():      # two instances may share one FMU
+                    z.write(spec.path, f"resources/{name}")
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", ssd)
-        z.writestr(f"resources/{ssv}", values)
-        for spec, name in zip(sc.fmus.values(), names):
-            if f"resources/{name}" not in z.namelist():          # two instances may share one FMU
-                z.write(spec.path, f"resources/{name}")
-    tmp.replace(out)
+    write_atomic(out, write)
     return out

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from . import master
+from .files import write_atomic
 from .fmu import FmuError, Pool
 from .results import compute_metrics
 from .scenario import ScenarioError, build, split_name
@@ -39,9 +40,7 @@ def _fmu_file(name: str, blob: bytes) -> Path:
     path = _DIR / hashlib.sha256(blob).hexdigest()[:16] / name
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_bytes(blob)
-        tmp.replace(path)
+        write_atomic(path, lambda tmp: tmp.write_bytes(blob))
     return path
 
 

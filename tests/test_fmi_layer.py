@@ -4,7 +4,6 @@ import math
 import subprocess
 import zipfile
 
-import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException

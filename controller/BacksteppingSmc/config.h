@@ -25,6 +25,4 @@
     P(c2, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c2") \
     P(c3, 10.0, 1e-9, 1e12, "1/s", "Sliding-surface gain c3")
 
-typedef struct { char unused; } ModelData;
-
 #endif

@@ -31,6 +31,4 @@
     P(tau3, 0.001, 1e-9, 1e6, "s", "Time constant tau3 of the second filter (eq. 31)") \
     BP(filter_init_consistent, 0, "Start the filters at x2d = x2bar(0), x3d = x3bar(0) instead of the start values")
 
-typedef struct { char unused; } ModelData;
-
 #endif

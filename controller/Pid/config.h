@@ -29,6 +29,4 @@
     P(b, 1.0, -1e6, 1e6, "1", "Setpoint weight b of the proportional term") \
     P(Tt, 2.27, 1e-9, 1e6, "s", "Anti-windup (back-calculation) tracking time constant Tt")
 
-typedef struct { char unused; } ModelData;
-
 #endif

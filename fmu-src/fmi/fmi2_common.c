@@ -133,7 +133,6 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
     if (stopTimeDefined && (!isfinite(stopTime) || stopTime < startTime))
         return fmu_error(c, "fmi2SetupExperiment: stopTime = %g must be finite and >= startTime = %g", stopTime,
                          startTime);
-    c->d.start_time = startTime;
     c->d.time = startTime;
     c->d.stop_defined = stopTimeDefined != fmi2False;
     c->d.stop_time = stopTime;

@@ -1,6 +1,6 @@
 /* Shared FMI 2.0 layer: the instance, the call-sequence state machine and the
  * hooks a model implements. A model is a config.h (identifier, variable
- * declaration, ModelData) plus a model file with the five model_* functions.
+ * declaration) plus a model file with the model_* functions.
  * Nothing here is global and mutable: every instance owns all of its data. */
 #ifndef FMU_H
 #define FMU_H
@@ -26,11 +26,10 @@ enum {
 typedef struct {
     int mode;
     double time;
-    double start_time, stop_time;
+    double stop_time;
     bool stop_defined;
     bool outputs_valid;          /* outputs/derivatives in v[] match states and inputs */
     double v[FMU_NVARS];         /* every variable, indexed by value reference */
-    ModelData m;                 /* the model's own plain data (config.h) */
 } FmuData;
 
 #define FMU_MAGIC 0x474c5545u   /* marks a live instance */

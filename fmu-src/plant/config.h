@@ -63,6 +63,4 @@ enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
     P(noise_period, 1e-3, 1e-9, 1e3, "s", "Sample period of the sensor noise (held in between)") \
     IP(noise_seed, 1, 0, 2147483647, "Seed of the sensor noise")
 
-typedef struct { char unused; } ModelData;
-
 #endif
