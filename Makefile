@@ -17,30 +17,47 @@ FMI_INC = $(shell $(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(
 LAYER_H   := $(wildcard fmu-src/fmi/*.h)
 LAYER_C   := $(filter-out fmu-src/fmi/gen_md.c,$(wildcard fmu-src/fmi/*.c))
 
-# model identifier -> source directory, and extra shared sources
-MODELS := GlueDosingPlant HgoSmcDsc BacksteppingSmc Pid
-DIR_GlueDosingPlant := fmu-src/plant
-EXTRA_GlueDosingPlant :=
-CTRL_H := controller/common/controller.h controller/common/controller_vars.h controller/common/smc.h
-DIR_HgoSmcDsc := controller/HgoSmcDsc
-EXTRA_HgoSmcDsc := controller/common/hgo.c controller/common/reference.c $(CTRL_H)
-DIR_BacksteppingSmc := controller/BacksteppingSmc
-EXTRA_BacksteppingSmc := controller/common/hgo.c controller/common/reference.c $(CTRL_H)
-DIR_Pid := controller/Pid
-EXTRA_Pid := controller/common/reference.c $(CTRL_H)
+# Model discovery: every folder <root>/<name>/ with a config.h under MODEL_ROOTS is a model; its
+# identifier is config.h's MODEL_IDENTIFIER, its sources the folder's *.c plus the shared sources its
+# optional model.mk lists (SHARED_SOURCES, relative to the folder). The layer and shared code have no config.h.
+MODEL_ROOTS ?= fmu-src controller
+MODEL_DIRS  := $(patsubst %/config.h,%,$(wildcard $(addsuffix /*/config.h,$(MODEL_ROOTS))))
+model_id     = $(shell sed -n 's/^\#define MODEL_IDENTIFIER "\(.*\)".*/\1/p' $(1)/config.h)
+MODELS      :=
+
+define DISCOVER
+SHARED_SOURCES :=
+-include $(1)/model.mk
+MODELS += $(2)
+DIR_$(2) := $(1)
+SHARED_$(2) := $$(abspath $$(addprefix $(1)/,$$(SHARED_SOURCES)))
+SHARED_$(2) := $$(SHARED_$(2):$(CURDIR)/%=%)
+INC_$(2) := -I$(1) $$(addprefix -I,$$(sort $$(patsubst %/,%,$$(dir $$(SHARED_$(2))))))
+SRC_$(2) := $$(wildcard $(1)/*.c) $$(SHARED_$(2))
+HDR_$(2) := $$(wildcard $(1)/*.h) $$(foreach d,$$(sort $$(dir $$(SHARED_$(2)))),$$(wildcard $$(d)*.h))
+endef
+$(foreach d,$(MODEL_DIRS),$(eval $(call DISCOVER,$(d),$(call model_id,$(d)))))
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp container fuzz memcheck clean
+.PHONY: all venv fmus run test bench ssp container fuzz memcheck clean FORCE
 all: fmus
 
 venv: $(STAMP)
-$(STAMP): requirements.txt
+$(STAMP): constraints.txt pyproject.toml
+	@echo "setting up $(VENV): the pinned packages of constraints.txt and this project (editable) ..."
 	$(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt
+	PIP_CONSTRAINT=constraints.txt $(VENV)/bin/pip install --disable-pip-version-check -q -e ".[sweep,interop,dev]"
 	touch $@
 
-fmus: $(FMUS) $(BUILD)/harness/libcosimloop.so
+fmus: $(FMUS) $(BUILD)/harness/libcosimloop.so $(BUILD)/models.txt
+
+# the discovered models, one "identifier folder" line each: tests and docs read the model list from here
+$(BUILD)/models.txt: FORCE
+	@mkdir -p $(@D)
+	@printf '%s\n' $(foreach m,$(MODELS),"$(m) $(DIR_$(m))") > $@.tmp
+	@cmp -s $@.tmp $@ && rm $@.tmp || mv $@.tmp $@
+FORCE:
 
 # native stepping loop of the harness
 $(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
@@ -49,39 +66,36 @@ $(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
 
 # $(1) = model identifier
 define FMU_RULES
-$(1)_SRC := $$(wildcard $$(DIR_$(1))/*.c $$(DIR_$(1))/*.h) $$(EXTRA_$(1))
-
-$(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$($(1)_SRC) $(LAYER_H) $(STAMP)
+$(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$(SRC_$(1)) $$(HDR_$(1)) $(LAYER_H) $(STAMP)
 	@mkdir -p $$(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -Ifmu-src/fmi -I$$(DIR_$(1)) -Icontroller/common \
+	$(CC) -std=c99 -Wall -Wextra -Werror -Ifmu-src/fmi $$(INC_$(1)) \
 	  -o $$@ fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c -lm
 
 $(BUILD)/$(1)/modelDescription.xml: $(BUILD)/$(1)/gen_md
 	$$< > $$@.tmp && mv $$@.tmp $$@
 
-$(BUILD)/$(1)/$(1).so: $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+$(BUILD)/$(1)/$(1).so: $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
-	$(CC) $(CFLAGS) -shared -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) -Icontroller/common -o $$@ \
-	  $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
+	$(CC) $(CFLAGS) -shared -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(LAYER_C) $$(SRC_$(1)) -lm
 
 $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so fmu-src/package.py
 	@mkdir -p $$(@D)
 	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so $$(FMI_INC) $$@ \
-	  $(LAYER_C) $(LAYER_H) $$($(1)_SRC)
+	  $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1))
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
 # the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind
 SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 define FUZZ_RULES
-$(BUILD)/fuzz/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+$(BUILD)/fuzz/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
-	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
-	  -Icontroller/common -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
-$(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
+	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
+$(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
-	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
-	  -Icontroller/common -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
+	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
+	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
 endef
 $(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m))))
 FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m))

@@ -50,7 +50,7 @@ def _fmpy_simulate(stop: float, step: float) -> float:
 
 def _libcosim(sc: scenario.Scenario) -> float | None:
     try:
-        from .crosstool import run_libcosim
+        from .interop import run_libcosim
     except ImportError:
         return None
     return run_libcosim(sc, [])[2]
@@ -59,7 +59,7 @@ def _libcosim(sc: scenario.Scenario) -> float | None:
 def sweep_scaling() -> list[tuple[str, float, float]]:
     """Runs per second of scenarios/robustness.toml (200 runs) with 1 and 2 local workers."""
     import tempfile
-    from .sweep import run_sweep
+    from .sweep.run import run_sweep
     path = ROOT / "scenarios" / "robustness.toml"
     rates = {1: 0.0, 2: 0.0}
     for workers in (1, 2, 1, 2):                             # best of two: this machine's timings are noisy

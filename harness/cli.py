@@ -5,10 +5,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from .fmu import FmuError, Pool, Unpacked
-from .master import RunError, RunResult, run
-from .results import compute_metrics, prepare_dir, table, write_json, write_run, write_text
-from .scenario import Scenario, ScenarioError, load
+from . import __version__
+from .errors import HarnessError, ScenarioError
+from .fmu import Pool, Unpacked
+from .master import RunResult, run
+from .results.outputs import compute_metrics, prepare_dir, table, write_json, write_run, write_text
+from .scenario import Scenario, load
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,7 +61,7 @@ def _write_comparison(out: Path, results: list[tuple[RunResult, dict]], md: str,
     write_text(out / "comparison.md", md)
     write_json(out / "comparison.json", {r.name: m for r, m in results})
     if plots:
-        from .plots import plot_overlay
+        from .results.plots import plot_overlay
         plot_overlay(out / "overlay.png", [r for r, _ in results])
 
 
@@ -89,7 +91,7 @@ def cmd_info(a: argparse.Namespace) -> None:
 
 
 def cmd_ssp(a: argparse.Namespace) -> None:
-    from .ssp import export
+    from .export.ssp import export
     scs = load(a.scenario, a.set)
     if len(scs) != 1:
         raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; an SSP holds one system")
@@ -97,7 +99,7 @@ def cmd_ssp(a: argparse.Namespace) -> None:
 
 
 def cmd_container(a: argparse.Namespace) -> None:
-    from .container import build
+    from .export.container import build
     scs = load(a.scenario, a.set)
     if len(scs) != 1:
         raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; a container holds one system")
@@ -105,7 +107,7 @@ def cmd_container(a: argparse.Namespace) -> None:
 
 
 def cmd_sweep(a: argparse.Namespace) -> None:
-    from .sweep import run_sweep
+    from .sweep.run import run_sweep
     s = run_sweep(a.scenario, a.out, scheduler=a.scheduler, workers=a.workers, overrides=a.set,
                   stop_after=a.stop_after, quiet=a.quiet)
     print(f"{s['runs_done']}/{s['runs_total']} runs: {s['ok']} ok, {s['failed']} failed, {s['diverged']} diverged; "
@@ -160,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     try:
         a.fn(a)
-    except (ScenarioError, RunError, FmuError) as e:
+    except HarnessError as e:
         print(f"harness: error: {e}", file=sys.stderr)
         return 2
     return 0

@@ -12,15 +12,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from .scenario import ScenarioError
-
-
-class FmuError(Exception):
-    """An FMU refused a call; the message names the instance and carries the FMU's own log line."""
-
-    def __init__(self, message: str, status: int):
-        super().__init__(message)
-        self.status = status
+from .errors import FmuError, ScenarioError
 
 
 class Unpacked:

@@ -27,15 +27,12 @@ import numpy as np
 from . import native
 from fmpy.fmi1 import FMICallException
 
-from .fmu import FmuError, Instance, Pool
-from .scenario import Scenario, ScenarioError, split_name
-from .sources import Signal, make_source
+from .errors import FmuError, RunError, ScenarioError
+from .fmu import Instance, Pool
+from .scenario import Scenario, split_name
+from .signals import Signal, make_source
 
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
-
-
-class RunError(Exception):
-    """A run that failed or diverged; the message names FMU, variable and time."""
 
 
 @dataclass

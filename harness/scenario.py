@@ -12,11 +12,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import ScenarioError
+
 COUPLINGS = ("gauss-seidel", "jacobi")
-
-
-class ScenarioError(Exception):
-    """A scenario (or a command-line override) that cannot be run; the message is one line."""
 
 
 @dataclass

@@ -1,8 +1,4 @@
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+"""pytest configuration: the FMU archives extracted by the tests are removed at the end of the session."""
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -13,6 +13,16 @@ FMU_DIR = ROOT / "build" / "fmus"
 _unpacked: dict[str, Unpacked] = {}
 
 
+def built_models() -> list[str]:
+    """Model identifiers discovered by the build (build/models.txt, written by `make fmus`)."""
+    listing = ROOT / "build" / "models.txt"
+    assert listing.exists(), f"{listing} is missing: run make fmus"
+    return [line.split()[0] for line in listing.read_text().splitlines() if line.strip()]
+
+
+MODELS = built_models()
+
+
 def fmu_path(model: str) -> Path:
     """Path of a built FMU (make fmus builds them before the tests run)."""
     path = FMU_DIR / f"{model}.fmu"

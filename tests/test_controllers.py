@@ -6,7 +6,7 @@ import pytest
 from scipy import signal
 
 from fmuutil import Fmu, closed_loop
-from harness.metrics import step_metrics
+from harness.results.metrics import step_metrics
 from test_fmi_layer import expect_error
 
 EPS, SUP_D, H = 0.01, 0.2, 1e-4          # paper eps; |0.1 sin 4t + 0.1 cos 6t| <= 0.2; paper-reproduction step

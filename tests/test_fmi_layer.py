@@ -9,10 +9,9 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmuutil import Fmu, fmu_path
-from harness.fmu import FmuError
+from fmuutil import MODELS, Fmu, fmu_path
+from harness.errors import FmuError
 
-MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -9,8 +9,8 @@ from scipy import signal
 from fmuutil import ROOT, Fmu, closed_loop
 from harness import master, native, scenario
 from harness.fmu import Pool
-from harness.results import METRIC_KEYS, compute_metrics
-from harness.sources import make_source
+from harness.results.outputs import METRIC_KEYS, compute_metrics
+from harness.signals import make_source
 from harness_util import PLANT_PID, cli, write
 
 

@@ -9,8 +9,10 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.ssp.ssd import read_ssd
 
-from fmuutil import FMU_DIR, ROOT
-from harness import crosstool, master, scenario, ssp
+from fmuutil import FMU_DIR, MODELS, ROOT
+from harness import interop, master, scenario
+from harness.export import ssp
+from harness.errors import ScenarioError
 from harness.fmu import Pool
 from harness_util import write
 
@@ -54,10 +56,10 @@ def test_plant_alone_is_identical_in_all_three_tools(tmp_path, pool):
             '[sources]\n"plant.u" = { type = "constant", value = 98.0 }\n[record]\nvariables = ["plant.y"]\n')
     sc = scenario.load(write(tmp_path, text))[0]
     ours = master.run(sc, pool).columns["plant.y"]
-    lc = crosstool.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
+    lc = interop.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
     # libcosim agrees to the last bits only (2.6e-14 of 10 measured): it keeps time in integer nanoseconds
     np.testing.assert_allclose(lc, ours[:len(lc)], rtol=1e-12, atol=0)
-    fp = crosstool.run_fmpy_ssp(ssp.export(sc, tmp_path / "plant.ssp", "plant", ["plant.y"]), sc)
+    fp = interop.run_fmpy_ssp(ssp.export(sc, tmp_path / "plant.ssp", "plant", ["plant.y"]), sc)
     n = min(len(fp), len(ours) - 1)
     np.testing.assert_array_equal(fp["plant.y"][:n], ours[1:n + 1])   # fmpy.ssp rows hold end-of-step values
 
@@ -70,9 +72,9 @@ def test_closed_loop_agrees_across_tools_within_the_coupling_lag(tmp_path, pool)
     jr = master.run(jac, pool)
     y = jr.columns["plant.y"]
     # libcosim and fmpy.ssp couple like Jacobi: the same trajectory up to rounding (fmpy.ssp accumulates time)
-    lc = crosstool.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
+    lc = interop.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
     np.testing.assert_allclose(lc, y[:len(lc)], rtol=0, atol=1e-9)
-    fp = crosstool.run_fmpy_ssp(ssp.export(sc, tmp_path / "loop.ssp", "loop", ["plant.y"]), sc)
+    fp = interop.run_fmpy_ssp(ssp.export(sc, tmp_path / "loop.ssp", "loop", ["plant.y"]), sc)
     n = min(len(fp), len(y) - 1)
     np.testing.assert_allclose(fp["plant.y"][:n], y[1:n + 1], rtol=0, atol=1e-9)
     # Gauss-Seidel gives the controller y(t_{n+1}) instead of y(t_n) over each step: a timing difference of
@@ -89,13 +91,13 @@ def test_paper_ssp_runs_in_fmpy_ssp_and_libcosim(tmp_path, pool):
     jac = copy.deepcopy(sc)
     jac.coupling = "jacobi"
     y = master.run(jac, pool).columns["plant.y"]
-    lc = crosstool.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
+    lc = interop.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
     np.testing.assert_allclose(lc, y[:len(lc)], rtol=0, atol=1e-9)
-    fp = crosstool.run_fmpy_ssp(ssp.export(sc, tmp_path / "p.ssp", "p", ["plant.y"]), sc)
+    fp = interop.run_fmpy_ssp(ssp.export(sc, tmp_path / "p.ssp", "p", ["plant.y"]), sc)
     assert abs(fp["plant.y"][-1] - 10.0) < 1e-3 and abs(lc[-1] - 10.0) < 1e-3
 
 
-@pytest.mark.parametrize("model", ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"])
+@pytest.mark.parametrize("model", MODELS)
 def test_source_fmu_rebuilds_from_sources_alone(tmp_path, model):
     """Unpack, compile sources/ with the command documented in the FMU, run: the same result."""
     fmu = FMU_DIR / f"{model}.fmu"
@@ -122,7 +124,7 @@ def test_source_fmu_rebuilds_from_sources_alone(tmp_path, model):
 def test_closed_loop_as_one_container_fmu_equals_the_jacobi_run(tmp_path, pool):
     """fmpy's container FMU (stretch goal): valid, and the same trajectory as the harness's Jacobi order."""
     from fmpy.validation import validate_fmu
-    from harness import container
+    from harness.export import container
     sc = scenario.load(ROOT / "scenarios" / "closed_loop_container.toml")[0]
     sc.stop_time, sc.record_every = 1.0, 1
     fmu = container.build(sc, tmp_path / "Loop.fmu", "Loop")
@@ -134,7 +136,7 @@ def test_closed_loop_as_one_container_fmu_equals_the_jacobi_run(tmp_path, pool):
 
 
 def test_container_refuses_integer_parameters(tmp_path):
-    from harness import container
+    from harness.export import container
     sc = paper()
-    with pytest.raises(scenario.ScenarioError, match="disturbance is Integer"):
+    with pytest.raises(ScenarioError, match="disturbance is Integer"):
         container.build(sc, tmp_path / "x.fmu", "x")

@@ -4,10 +4,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from fmuutil import ROOT, Fmu
+from fmuutil import MODELS, ROOT, Fmu
 from harness_util import cli
 
-MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
 FUZZ = ROOT / "build" / "fuzz"
 
 

@@ -5,7 +5,7 @@ import pytest
 from fmuutil import ROOT
 from harness import master, scenario
 from harness.fmu import Pool
-from harness.results import compute_metrics
+from harness.results.outputs import compute_metrics
 
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 

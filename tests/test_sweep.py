@@ -6,9 +6,10 @@ import pytest
 from fmuutil import ROOT
 from harness import master, scenario
 from harness.fmu import Pool
-from harness.results import compute_metrics
-from harness.sweep import prepare, read_journal, run_sweep
-from harness.sweep_worker import with_parameters
+from harness.results.outputs import compute_metrics
+from harness.sweep.journal import read_journal
+from harness.sweep.run import prepare, run_sweep
+from harness.sweep.worker import with_parameters
 from harness_util import cli
 
 BASE = (ROOT / "scenarios" / "robustness.toml").read_text().split("[sweep]")[0].replace(

@@ -14,11 +14,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import master
-from .files import write_atomic
-from .fmu import FmuError, Pool
-from .results import compute_metrics
-from .scenario import ScenarioError, build, split_name
+from .. import master
+from ..errors import FmuError, RunError, ScenarioError
+from ..files import write_atomic
+from ..fmu import Pool
+from ..results.outputs import compute_metrics
+from ..scenario import build, split_name
 
 _POOL: Pool | None = None
 _DIR: Path | None = None
@@ -46,7 +47,7 @@ def _fmu_file(name: str, blob: bytes) -> Path:
 
 def warm_up() -> bool:
     """Import what a run needs (numpy, fmpy, the harness) before the first batch arrives."""
-    from . import results  # noqa: F401
+    from ..results import outputs  # noqa: F401
     return True
 
 
@@ -69,7 +70,7 @@ def run_one(raw: dict, name: str, base_dir: Path, index: int, params: dict[str, 
         row["metrics"] = compute_metrics(r)
         if "diverged" in r.meta:
             row["status"], row["reason"] = "diverged", r.meta["diverged"]
-    except (master.RunError, FmuError, ScenarioError) as e:
+    except (RunError, FmuError, ScenarioError) as e:
         row["status"], row["reason"] = "failed", str(e)
     row["wall_s"] = time.perf_counter() - start
     return row

@@ -8,11 +8,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .master import RunResult  # noqa: E402
-from .files import write_atomic  # noqa: E402
+from ..files import write_atomic  # noqa: E402
+from ..master import RunResult  # noqa: E402
 
 
-def _save(fig, path: Path) -> None:
+def save_figure(fig, path: Path) -> None:
+    """Write a figure as PNG (temporary name, then rename) and close it."""
     fig.tight_layout()
     write_atomic(path, lambda p: fig.savefig(p, dpi=110, format="png"))
     plt.close(fig)
@@ -36,7 +37,7 @@ def plot_run(out: Path, r: RunResult) -> None:
         b.set_ylabel("tracking error [L/min]")
         b.set_xlabel("time [s]")
         a.set_title(f"{r.name}: glue flow tracking")
-        _save(fig, out / "tracking.png")
+        save_figure(fig, out / "tracking.png")
     if u is not None:
         fig, a = plt.subplots(figsize=(8, 3.5))
         a.plot(t, u)
@@ -44,7 +45,7 @@ def plot_run(out: Path, r: RunResult) -> None:
         a.set_ylabel("u (symlog)")
         a.set_xlabel("time [s]")
         a.set_title(f"{r.name}: control signal")
-        _save(fig, out / "control.png")
+        save_figure(fig, out / "control.png")
     true, est = m.get("true_states", {}), m.get("estimates", {})
     hgo = [(true[k], est[k]) for k in true if k in est and true[k] in c and est[k] in c]
     for pairs, fname, title in ((_pairs(r, "filters"), "filters.png", "first-order filters: input vs output"),
@@ -57,7 +58,7 @@ def plot_run(out: Path, r: RunResult) -> None:
                 a.legend()
             axes[-1, 0].set_xlabel("time [s]")
             axes[0, 0].set_title(f"{r.name}: {title}")
-            _save(fig, out / fname)
+            save_figure(fig, out / fname)
     surfaces = [s for s in m.get("surfaces", []) if s in c]
     if surfaces:
         fig, axes = plt.subplots(len(surfaces), 1, figsize=(8, 2.5 * len(surfaces)), sharex=True, squeeze=False)
@@ -66,7 +67,7 @@ def plot_run(out: Path, r: RunResult) -> None:
             a.set_ylabel(s)
         axes[-1, 0].set_xlabel("time [s]")
         axes[0, 0].set_title(f"{r.name}: dynamic surfaces")
-        _save(fig, out / "surfaces.png")
+        save_figure(fig, out / "surfaces.png")
 
 
 def plot_overlay(path: Path, runs: list[RunResult]) -> None:
@@ -82,4 +83,4 @@ def plot_overlay(path: Path, runs: list[RunResult]) -> None:
     a.set_ylabel("glue flow [L/min]")
     a.legend()
     a.set_title("comparison")
-    _save(fig, path)
+    save_figure(fig, path)

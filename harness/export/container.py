@@ -21,8 +21,9 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
-from .files import write_atomic
-from .scenario import Scenario, ScenarioError, split_name
+from ..files import write_atomic
+from ..errors import ScenarioError
+from ..scenario import Scenario, split_name
 
 
 def _variable(name: str, causality: str, start: str | None = None, variability: str = "continuous"

@@ -8,7 +8,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .scenario import ScenarioError
+from .errors import ScenarioError
 
 Signal = Callable[[np.ndarray], np.ndarray]
 

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from .files import write_atomic
-from .master import RunResult
+from ..errors import ScenarioError
+from ..files import write_atomic
+from ..master import RunResult
 from .metrics import effort_metrics, error_metrics, observer_metrics, step_metrics
-from .scenario import ScenarioError
 
 METRIC_KEYS = ("rise_time", "settling_time", "overshoot", "sse", "iae", "ise", "itae", "peak_u", "tv_u",
                "hgo_rms_x2", "hgo_rms_x3", "diverged_at")

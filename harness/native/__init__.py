@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .master import Wiring
-    from .scenario import Scenario
+    from ..master import Wiring
+    from ..scenario import Scenario
 
 LIBRARY = Path(os.environ.get("HARNESS_NATIVE_LIB",
-                              Path(__file__).resolve().parents[1] / "build" / "harness" / "libcosimloop.so"))
+                              Path(__file__).resolve().parents[2] / "build" / "harness" / "libcosimloop.so"))
 _CALLS = {0: "fmi2SetReal", 1: "fmi2GetReal", 2: "fmi2DoStep"}
 _lib = None
 

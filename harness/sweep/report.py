@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from .results import METRIC_KEYS, write_json, write_text
-from .sweep_def import SweepDef
+from ..results.outputs import METRIC_KEYS, write_json, write_text
+from .definition import SweepDef
 
 PLOTTED = ("settling_time", "overshoot", "sse", "iae")
 
@@ -84,7 +84,7 @@ def _plots(out: Path, sweep: SweepDef, ok: list[dict]) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from .plots import _save
+    from ..results.plots import save_figure
     fig, axes = plt.subplots(1, len(PLOTTED), figsize=(4 * len(PLOTTED), 3.2))
     for a, k in zip(axes, PLOTTED):
         v = _finite([r["metrics"].get(k) for r in ok])
@@ -92,7 +92,7 @@ def _plots(out: Path, sweep: SweepDef, ok: list[dict]) -> None:
             a.hist(v, bins=min(30, max(5, v.size // 4)))
         a.set_xlabel(k)
     axes[0].set_ylabel("runs")
-    _save(fig, out / "histograms.png")
+    save_figure(fig, out / "histograms.png")
     for axis in sweep.axes:
         x = [r["params"].get(axis) for r in ok]
         fig, axes = plt.subplots(1, len(PLOTTED), figsize=(4 * len(PLOTTED), 3.2))
@@ -104,4 +104,4 @@ def _plots(out: Path, sweep: SweepDef, ok: list[dict]) -> None:
                 a.plot(*zip(*pts), ".", alpha=0.6)
             a.set_xlabel(axis)
             a.set_ylabel(k)
-        _save(fig, out / f"sweep_{axis.replace('.', '_')}.png")
+        save_figure(fig, out / f"sweep_{axis.replace('.', '_')}.png")

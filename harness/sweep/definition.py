@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import ScenarioError
+from ..errors import ScenarioError
 
 DISTRIBUTIONS = {"normal": {"mean", "sd", "rel_sd"}, "uniform": {"low", "high"}, "integers": {"low", "high"},
                  "choice": {"values"}}

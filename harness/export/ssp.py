@@ -10,9 +10,10 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from .files import write_atomic
-from .fmu import Unpacked
-from .scenario import Scenario, ScenarioError, split_name
+from ..files import write_atomic
+from ..fmu import Unpacked
+from ..errors import ScenarioError
+from ..scenario import Scenario, split_name
 
 NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
       'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
