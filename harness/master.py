@@ -16,7 +16,6 @@ the reference the tests compare against and the fallback when the native library
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,8 @@ from .scenario import Scenario, split_name
 from .signals import Signal, make_source
 
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
+CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
+FIRST_CHUNK = 200       # steps of the first (timing) chunk when chunks are sized by compute time
 
 
 @dataclass
@@ -233,8 +234,33 @@ def _fmu_failure(sc: Scenario, w: Wiring, rec: np.ndarray, times: np.ndarray, n:
     raise RunError(f"{sc.name}: {w.names[f]}: {call} failed at t = {t_fail:.6g} s: {message}")
 
 
-def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) -> RunResult:
-    """Run one scenario with FMUs from `pool`; engine 'native', 'python' or 'auto' (native if built)."""
+class Timeout(RunError):
+    """A run passed its wall-clock deadline (checked between chunks)."""
+
+
+def _next_chunk(m_prev: int, elapsed: float, timed: bool) -> int:
+    """Steps of the next chunk: CHUNK, or with a deadline/progress about CHUNK_SECONDS of compute."""
+    if not timed:
+        return CHUNK
+    if elapsed <= 0:
+        return min(CHUNK, 4 * m_prev)
+    return max(1, min(CHUNK, int(m_prev * CHUNK_SECONDS / elapsed)))
+
+
+def _progress_bar(sc: Scenario, enabled: bool):
+    """A tqdm bar over simulated time (disabled when quiet or when stderr is not a terminal)."""
+    from tqdm import tqdm
+    return tqdm(total=round(sc.stop_time - sc.start_time, 9), unit="s sim", desc=sc.name, leave=False,
+                disable=None if enabled else True, delay=1.0,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.4g}/{total:.4g} s [{elapsed}<{remaining}]")
+
+
+def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
+        deadline: float | None = None) -> RunResult:
+    """Run one scenario with FMUs from `pool`; engine 'native', 'python' or 'auto' (native if built).
+
+    `deadline` (a time.monotonic() value): checked between chunks (sized to about CHUNK_SECONDS of compute
+    each); a run still going then raises Timeout. `progress`: a progress bar on a terminal's stderr."""
     w = resolve(sc, pool)
     if engine == "auto":
         engine = "native" if native.available() else "python"
@@ -248,41 +274,43 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) 
     rec = np.full((n_rows, len(w.rec)), np.nan)
     loop = native.Loop(w, sc, rec) if engine == "native" else None
     start = time.perf_counter()
-    last_print = start
-    n = 0
+    timed = deadline is not None or progress
+    bar = _progress_bar(sc, progress)
+    n, m = 0, FIRST_CHUNK if timed else CHUNK
     diverged = None
-    while n < N:
-        m = min(CHUNK, N - n)
-        final_row = n_rows - 1 if n + m == N else -1
-        t_chunk = sc.start_time + np.arange(n, n + m + 1) * sc.step
-        src = np.empty((m + 1, len(w.sources)))
-        for k, (_, _, sig) in enumerate(w.sources):
-            src[:, k] = sig(t_chunk)
-        if loop is not None:
-            failure = loop.run(sc.start_time, sc.step, n, m, src, final_row)
-        else:
-            failure = _python_chunk(sc, w, n, m, src, rec, final_row)
-        try:
-            if failure is None:      # rows of the points n .. n + m - 1 (and the final row) are written now
-                last = n_rows if final_row >= 0 else (n + m - 1) // every + 1
-                _check_divergence(sc, w, rec, slice(n // every, last), times)
+    try:
+        while n < N:
+            m = min(m, N - n)
+            t_start = time.perf_counter()
+            final_row = n_rows - 1 if n + m == N else -1
+            t_chunk = sc.start_time + np.arange(n, n + m + 1) * sc.step
+            src = np.empty((m + 1, len(w.sources)))
+            for k, (_, _, sig) in enumerate(w.sources):
+                src[:, k] = sig(t_chunk)
+            if loop is not None:
+                failure = loop.run(sc.start_time, sc.step, n, m, src, final_row)
             else:
-                _fmu_failure(sc, w, rec, times, n, failure)
-        except Diverged as d:
-            if sc.on_divergence != "record":
-                raise
-            diverged = d
-            break
-        n += m
-        now = time.perf_counter()
-        if progress and now - last_print > 1.0:
-            eta = (now - start) / n * (N - n)
-            print(f"\r{sc.name}: {100 * n / N:5.1f} %  t = {sc.start_time + n * sc.step:.4g} s  "
-                  f"(about {eta:.0f} s left)", end="", file=sys.stderr, flush=True)
-            last_print = now
+                failure = _python_chunk(sc, w, n, m, src, rec, final_row)
+            try:
+                if failure is None:  # rows of the points n .. n + m - 1 (and the final row) are written now
+                    last = n_rows if final_row >= 0 else (n + m - 1) // every + 1
+                    _check_divergence(sc, w, rec, slice(n // every, last), times)
+                else:
+                    _fmu_failure(sc, w, rec, times, n, failure)
+            except Diverged as d:
+                if sc.on_divergence != "record":
+                    raise
+                diverged = d
+                break
+            n += m
+            bar.update(round(m * sc.step, 9))
+            if deadline is not None and n < N and time.monotonic() > deadline:
+                raise Timeout(f"{sc.name}: timeout: stopped at t = {sc.start_time + n * sc.step:.6g} s of "
+                              f"{sc.stop_time:g} s after {time.perf_counter() - start:.3g} s of wall-clock time")
+            m = _next_chunk(m, time.perf_counter() - t_start, timed)
+    finally:
+        bar.close()
     wall = time.perf_counter() - start
-    if progress and wall > 1.0:
-        print(file=sys.stderr)
     if diverged is not None:                      # keep what was recorded before the divergence
         keep = diverged.row
         return RunResult(sc.name, sc, times[:keep], {q: rec[:keep, k] for k, q in enumerate(w.record)}, wall,

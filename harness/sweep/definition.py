@@ -4,6 +4,7 @@
 [sweep]
 seed = 42                 # with the run index, the only input of a run's random values
 samples = 20              # random samples per grid point (1 if there are no random axes)
+run_timeout = 60.0        # wall-clock seconds per run (default 60); a slower run becomes a `timeout` row
 [sweep.grid]
 "controller.eps" = [0.3, 0.6]
 [sweep.random]
@@ -13,12 +14,13 @@ samples = 20              # random samples per grid point (1 if there are no ran
 [sweep.claims]            # upper bounds; the share of runs meeting all of them is reported
 settling_time = 6.9
 ```
-Run i is grid point i // samples and sample i % samples; its random values come from
+Run i is grid point i // samples and sample i % samples; the grid point is the mixed-radix number whose
+digits index the grid axes (the last axis varies fastest, as in itertools.product), computed in O(axes)
+without listing the grid; its random values come from
 numpy's PCG64 seeded with SeedSequence([seed, i]), drawn in the sorted order of the random axes.
 """
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -30,6 +32,7 @@ from ..errors import ScenarioError
 DISTRIBUTIONS = {"normal": {"mean", "sd", "rel_sd"}, "uniform": {"low", "high"}, "integers": {"low", "high"},
                  "choice": {"values"}}
 PAPER_CLAIMS = {"rise_time": 0.5, "overshoot": 0.1, "settling_time": 1.0}
+RUN_TIMEOUT = 60.0        # default wall-clock limit of one run [s]
 
 
 @dataclass
@@ -41,6 +44,7 @@ class SweepDef:
     seed: int
     claims: dict[str, float]
     base: dict[str, float] = field(default_factory=dict)
+    run_timeout: float = RUN_TIMEOUT
 
     @property
     def axes(self) -> list[str]:
@@ -54,8 +58,7 @@ class SweepDef:
         """Parameter values of run `index`, from the definition, the seed and the index alone."""
         if not 0 <= index < self.n_runs:
             raise IndexError(index)
-        point = list(itertools.product(*self.grid.values()))[index // self.samples]
-        out: dict[str, Any] = dict(zip(self.grid, point))
+        out: dict[str, Any] = self.grid_point(index // self.samples)
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, index])))
         for name in sorted(self.random):
             spec = self.random[name]
@@ -72,7 +75,17 @@ class SweepDef:
                 out[name] = spec["values"][int(rng.integers(len(spec["values"])))]
         return out
 
+    def grid_point(self, point: int) -> dict[str, Any]:
+        """Values of the grid axes at grid point `point`: its mixed-radix digits, last axis fastest."""
+        out: dict[str, Any] = {}
+        for name in reversed(list(self.grid)):
+            point, digit = divmod(point, len(self.grid[name]))
+            out[name] = self.grid[name][digit]
+        return {name: out[name] for name in self.grid}
+
     def as_dict(self) -> dict[str, Any]:
+        """The definition as recorded in sweep.json (and fingerprinted: run_timeout does not change results
+        of runs that finish, so it is left out)."""
         return {"grid": self.grid, "random": self.random, "samples": self.samples, "seed": self.seed,
                 "claims": self.claims, "base": self.base}
 
@@ -85,7 +98,7 @@ def parse(table: Any, where: str) -> SweepDef:
     """Check a [sweep] table; every problem is one ScenarioError line naming the key."""
     if not isinstance(table, dict):
         raise ScenarioError(f"{where}: no [sweep] table (see python -m harness sweep --help)")
-    unknown = set(table) - {"seed", "samples", "grid", "random", "claims"}
+    unknown = set(table) - {"seed", "samples", "grid", "random", "claims", "run_timeout"}
     if unknown:
         raise ScenarioError(f"{where} [sweep]: unknown key(s) {', '.join(sorted(unknown))}")
     seed = table.get("seed", 0)
@@ -133,4 +146,8 @@ def parse(table: Any, where: str) -> SweepDef:
     claims = table.get("claims", PAPER_CLAIMS)
     if not isinstance(claims, dict) or not all(_number(v) for v in claims.values()):
         raise ScenarioError(f"{where} [sweep.claims]: must map metric names to numbers (upper bounds)")
-    return SweepDef(dict(grid), {k: dict(v) for k, v in random.items()}, samples, seed, dict(claims))
+    run_timeout = table.get("run_timeout", RUN_TIMEOUT)
+    if not _number(run_timeout) or run_timeout <= 0:
+        raise ScenarioError(f"{where} [sweep]: run_timeout must be a number of seconds > 0, not {run_timeout!r}")
+    return SweepDef(dict(grid), {k: dict(v) for k, v in random.items()}, samples, seed, dict(claims),
+                    run_timeout=float(run_timeout))

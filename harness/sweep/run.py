@@ -8,22 +8,24 @@ not recomputed. DIR/sweep.json records the definition; a different sweep refuses
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable, Iterator
 
+from .. import native
 from ..errors import ScenarioError
 from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from .cluster import connect
 from .definition import SweepDef, parse
-from .journal import append_rows, claim_dir, read_journal, repair_journal
-from .progress import Progress
+from .journal import Journal, claim_dir, lock_dir, read_journal, repair_journal
+from .progress import progress
 from .report import write_report
-from .worker import run_batch, warm_up
+from .worker import cleanup, payload, run_batch, warm_up
 
 
 def prepare(path: Path, overrides: list[str]) -> tuple[dict, SweepDef, dict[str, tuple[str, bytes]], str]:
@@ -56,6 +58,11 @@ def prepare(path: Path, overrides: list[str]) -> tuple[dict, SweepDef, dict[str,
     return table, sweep, fmus, digest.hexdigest()
 
 
+def _natives() -> bytes | None:
+    """The native stepping library of this installation (for workers without one), if built."""
+    return native.LIBRARY.read_bytes() if native.available() else None
+
+
 def run_sweep(path: str | Path, out: str | Path, scheduler: str | None = None, workers: int | None = None,
               overrides: list[str] | None = None, stop_after: int | None = None, quiet: bool = False,
               batch: int | None = None) -> dict[str, Any]:
@@ -63,40 +70,91 @@ def run_sweep(path: str | Path, out: str | Path, scheduler: str | None = None, w
     path, out = Path(path), Path(out)
     table, sweep, fmus, fingerprint = prepare(path, overrides or [])
     try:
-        claim_dir(out, fingerprint, sweep)
+        out.mkdir(parents=True, exist_ok=True)
+        lock = lock_dir(out)
     except OSError as e:
         raise ScenarioError(f"{out}: output folder is not writable ({e.strerror})") from None
-    repair_journal(out)
-    done = read_journal(out)
-    todo = [i for i in range(sweep.n_runs) if i not in done]
-    if stop_after is not None:
-        todo = todo[:stop_after]
-    name = str(table.get("name", path.stem))
-    timing = {"startup_s": 0.0, "exec_s": 0.0, "runs_executed": len(todo)}
-    if todo:
-        progress = Progress(sweep.n_runs, len(done), quiet)
-        t0 = time.perf_counter()
-        client, cluster = connect(scheduler, workers)
+    try:
+        claim_dir(out, fingerprint, sweep)
+        repair_journal(out, sweep.n_runs)
+        done = read_journal(out, sweep.n_runs)
+        todo: Iterable[int] = (i for i in range(sweep.n_runs) if i not in done)
+        if stop_after is not None:
+            todo = itertools.islice(todo, stop_after)
+        todo = iter(todo)
+        first = next(todo, None)
+        name = str(table.get("name", path.stem))
+        timing = {"startup_s": 0.0, "exec_s": 0.0, "runs_executed": 0}
+        if first is not None:
+            remaining = min(sweep.n_runs - len(done), stop_after if stop_after is not None else sweep.n_runs)
+            timing = _execute(itertools.chain([first], todo), remaining, table, name, path, out, sweep, fmus,
+                              Journal(out, done), scheduler, workers, quiet, batch)
+        summary = write_report(out, sweep, read_journal(out, sweep.n_runs), name)
+    finally:
+        lock.close()
+    return {**summary, "timing": timing}          # timing is not written: summary files stay reproducible
+
+
+def _execute(todo: Iterator[int], n_todo: int, table: dict, name: str, path: Path, out: Path, sweep: SweepDef,
+             fmus: dict[str, tuple[str, bytes]], journal: Journal, scheduler: str | None, workers: int | None,
+             quiet: bool, batch: int | None) -> dict[str, float]:
+    """Run the `todo` indices on Dask, a bounded number of batches in flight, journaling each finished one."""
+    from dask.distributed import as_completed
+    from distributed.scheduler import KilledWorker
+    bar = progress(sweep.n_runs, len(journal.written), quiet)
+    t0 = time.perf_counter()
+    client, cluster = connect(scheduler, workers)
+    executed = 0
+    try:
         client.run(warm_up)                                   # imports on every worker, part of start-up
         t1 = time.perf_counter()
-        timing["startup_s"] = t1 - t0
-        try:
-            n_workers = max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
-            size = batch or max(1, min(25, math.ceil(len(todo) / (8 * n_workers))))
-            batches = [todo[k:k + size] for k in range(0, len(todo), size)]
-            files = client.scatter(fmus, broadcast=True)          # FMUs travel once per worker, as bytes
-            from dask.distributed import as_completed
-            futures = [client.submit(run_batch, table, name, str(path.parent.resolve()), files,
-                                     [(i, sweep.params(i)) for i in b], pure=False) for b in batches]
-            for fut in as_completed(futures):
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
+        size = batch or max(1, min(25, math.ceil(n_todo / (8 * n_workers))))
+        files = client.submit(payload, {"fmus": fmus, "native": _natives()}, pure=False)
+        base = str(path.parent.resolve())
+
+        def submit(runs: list[tuple[int, dict]]):
+            return client.submit(run_batch, table, name, base, files, runs, sweep.run_timeout, pure=False)
+
+        def batches() -> Iterator[list[tuple[int, dict]]]:
+            while chunk := list(itertools.islice(todo, size)):
+                yield [(i, sweep.params(i)) for i in chunk]
+        source = batches()
+        in_flight = {}
+        for runs in itertools.islice(source, 4 * n_workers):
+            in_flight[submit(runs)] = runs
+        pending = as_completed(list(in_flight))
+        for fut in pending:
+            runs = in_flight.pop(fut)
+            try:
                 rows = fut.result()
-                append_rows(out, rows)
-                progress.update(len(rows))
-            timing["exec_s"] = time.perf_counter() - t1
-        finally:
-            progress.close()
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    summary = write_report(out, sweep, read_journal(out), name)
-    return {**summary, "timing": timing}          # timing is not written: summary files stay reproducible
+            except KilledWorker:                  # the batch killed workers: run its runs one by one
+                rows = [] if len(runs) > 1 else [_crashed(*runs[0])]
+                for run in runs if len(runs) > 1 else []:
+                    new = submit([run])
+                    in_flight[new] = [run]
+                    pending.add(new)
+            executed += len(journal.append(rows))
+            bar.update(len(rows))
+            nxt = next(source, None)
+            if nxt is not None:
+                new = submit(nxt)
+                in_flight[new] = nxt
+                pending.add(new)
+        timing = {"startup_s": t1 - t0, "exec_s": time.perf_counter() - t1}
+    finally:
+        bar.close()
+        try:
+            client.run(cleanup)                               # the workers' sweep-fmus-* folders
+        except Exception:                                     # noqa: BLE001 - workers already gone
+            pass
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return {**timing, "runs_executed": executed}
+
+
+def _crashed(index: int, params: dict) -> dict:
+    """The row of a run whose worker process died every time it ran it (a crash inside an FMU)."""
+    return {"index": index, "params": params, "status": "failed", "metrics": {}, "wall_s": None,
+            "reason": "the worker process died running it (a crash, e.g. inside an FMU); see the worker's log"}

@@ -1,21 +1,25 @@
 """What a sweep worker runs: a batch of runs of one scenario, FMUs received as file contents.
 
-Each worker process writes every FMU once (named by its content hash) and keeps one Pool, so the FMUs
-are extracted and instantiated once per worker and reset between runs. Nothing here holds a handle that
-crosses processes: a batch carries the scenario table, the FMU bytes and (index, parameters) pairs.
+Each worker process writes every FMU once (named by its content hash) into its own `sweep-fmus-*` folder and
+keeps one Pool, so the FMUs are extracted and instantiated once per worker and reset between runs; `cleanup`
+(called by the client at the end of a sweep, and at interpreter exit) closes the pool and removes the folder.
+Nothing here holds a handle that crosses processes: a batch carries the scenario table, the FMU bytes and
+(index, parameters) pairs. A run never raises: any exception becomes a `failed` row with a one-line reason,
+a run past its wall-clock limit a `timeout` row.
 """
 from __future__ import annotations
 
 import atexit
 import copy
 import hashlib
+import shutil
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from .. import master
-from ..errors import FmuError, RunError, ScenarioError
+from .. import master, native
+from ..errors import HarnessError
 from ..files import write_atomic
 from ..fmu import Pool
 from ..results.outputs import compute_metrics
@@ -23,18 +27,33 @@ from ..scenario import build, split_name
 
 _POOL: Pool | None = None
 _DIR: Path | None = None
+NATIVE_NAME = "libcosimloop.so"
 
 
 def _pool() -> Pool:
     global _POOL
     if _POOL is None:
         _POOL = Pool()
-        atexit.register(_POOL.close)
     return _POOL
 
 
-def _fmu_file(name: str, blob: bytes) -> Path:
-    """The FMU written to this worker's cache folder, once per content."""
+def cleanup() -> bool:
+    """Close this worker's pool and remove its sweep-fmus-* folder (the next batch starts them again)."""
+    global _POOL, _DIR
+    if _POOL is not None:
+        _POOL.close()
+        _POOL = None
+    if _DIR is not None:
+        shutil.rmtree(_DIR, ignore_errors=True)
+        _DIR = None
+    return True
+
+
+atexit.register(cleanup)
+
+
+def _cached_file(name: str, blob: bytes) -> Path:
+    """`blob` written to this worker's cache folder as `name`, once per content."""
     global _DIR
     if _DIR is None:
         _DIR = Path(tempfile.mkdtemp(prefix="sweep-fmus-"))
@@ -43,6 +62,11 @@ def _fmu_file(name: str, blob: bytes) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
         write_atomic(path, lambda tmp: tmp.write_bytes(blob))
     return path
+
+
+def payload(files: dict[str, Any]) -> dict[str, Any]:
+    """The FMU files of a sweep as a task result: a lost copy (a dead worker) is recomputed from the task."""
+    return files
 
 
 def warm_up() -> bool:
@@ -60,26 +84,57 @@ def with_parameters(raw: dict, params: dict[str, Any]) -> dict:
     return out
 
 
-def run_one(raw: dict, name: str, base_dir: Path, index: int, params: dict[str, Any], pool: Pool) -> dict:
-    """One run of the sweep: a result row (never an exception: failures carry their reason)."""
+def one_line(e: BaseException) -> str:
+    """An exception as one line: a harness error's own message, else 'Type: message' (first line)."""
+    text = str(e).strip()
+    if not isinstance(e, HarnessError):
+        text = f"{type(e).__name__}: {text}" if text else type(e).__name__
+    return " ".join(text.split("\n")[0].split()) or type(e).__name__
+
+
+def run_one(raw: dict, name: str, base_dir: Path, index: int, params: dict[str, Any], pool: Pool,
+            timeout: float = 60.0) -> dict:
+    """One run of the sweep: a result row, never an exception (failures carry their one-line reason)."""
     start = time.perf_counter()
     row: dict[str, Any] = {"index": index, "params": params, "status": "ok", "reason": "", "metrics": {}}
     try:
         sc = build(with_parameters(raw, params), f"{name}[{index}]", base_dir, f"{name} run {index}")
-        r = master.run(sc, pool)
-        row["metrics"] = compute_metrics(r)
+        r = master.run(sc, pool, deadline=time.monotonic() + timeout)
         if "diverged" in r.meta:
             row["status"], row["reason"] = "diverged", r.meta["diverged"]
-    except (RunError, FmuError, ScenarioError) as e:
-        row["status"], row["reason"] = "failed", str(e)
+        try:
+            row["metrics"] = compute_metrics(r)
+        except Exception as e:                   # noqa: BLE001 - a metric that cannot be computed
+            row["status"] = row["status"] if row["status"] == "diverged" else "failed"
+            row["reason"] = "; ".join(x for x in (row["reason"], f"metrics: {one_line(e)}") if x)
+    except master.Timeout as e:
+        row["status"], row["reason"] = "timeout", str(e)
+    except Exception as e:                       # noqa: BLE001 - any run's failure is a row, never a lost batch
+        row["status"], row["reason"] = "failed", one_line(e)
     row["wall_s"] = time.perf_counter() - start
     return row
 
 
-def run_batch(raw: dict, name: str, base_dir: str, fmus: dict[str, tuple[str, bytes]],
-              runs: list[tuple[int, dict[str, Any]]]) -> list[dict]:
-    """Run (index, parameters) pairs; `fmus` maps instance -> (file name, bytes)."""
+def run_batch(raw: dict, name: str, base_dir: str, files: dict[str, Any], runs: list[tuple[int, dict[str, Any]]],
+              timeout: float = 60.0) -> list[dict]:
+    """Run (index, parameters) pairs; `files` = {"fmus": {instance: (file name, bytes)}, "native": bytes or
+    None}: the client's native stepping library, used when this worker has none of its own (a worker that got
+    the harness as an uploaded zip)."""
     table = copy.deepcopy(raw)
-    for inst, (fname, blob) in fmus.items():
-        table["fmus"][inst]["path"] = str(_fmu_file(fname, blob))
-    return [run_one(table, name, Path(base_dir), index, params, _pool()) for index, params in runs]
+    for inst, (fname, blob) in files["fmus"].items():
+        table["fmus"][inst]["path"] = str(_cached_file(fname, blob))
+    if files.get("native") and not native.available():
+        native.LIBRARY = _cached_file(NATIVE_NAME, files["native"])
+    rows = []
+    for index, params in runs:
+        rows.append(run_one(table, name, Path(base_dir), index, params, _pool(), timeout))
+        if rows[-1]["status"] in ("failed", "timeout"):
+            _drop_pool()                         # an FMU left in its error state is not reused
+    return rows
+
+
+def _drop_pool() -> None:
+    global _POOL
+    if _POOL is not None:
+        _POOL.close()
+        _POOL = None
