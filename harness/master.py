@@ -33,7 +33,7 @@ from .signals import Signal, make_source
 
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
 CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
-FIRST_CHUNK = 200       # steps of the first (timing) chunk when chunks are sized by compute time
+FIRST_CHUNK = 50        # steps of the first (timing) chunk when chunks are sized by compute time
 
 
 @dataclass

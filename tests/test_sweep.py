@@ -1,6 +1,7 @@
 """Sweeps on Dask: same metrics as single runs, reproducible, resumable, failures kept, bad input refused."""
 import json
 
+import numpy as np
 import pytest
 
 from fmuutil import ROOT
@@ -52,9 +53,14 @@ def test_small_sweep_on_a_local_cluster_equals_single_runs(tmp_path):
 
 def test_run_values_depend_on_seed_and_index_only(tmp_path):
     _, sweep, _, _ = prepare(write(tmp_path, SMALL), [])
-    assert [sweep.params(i) for i in (5, 2)] == [sweep.params(i) for i in (5, 2)]
-    assert sweep.params(0)["controller.eps"] == 0.5 and sweep.params(4)["controller.eps"] == 0.6
-    assert sweep.params(0)["plant.T_v"] != sweep.params(1)["plant.T_v"]
+    T_v = sweep.base["plant.T_v"]
+    assert T_v == pytest.approx(3.50663611152246)          # the FMU's start value (plant config.h)
+    for i in (5, 2, 7):                                     # the documented recipe, computed independently:
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([7, i])))
+        expected_T_v = rng.normal(T_v, 0.2 * T_v)           # sorted axes: plant.T_v, then plant.noise_seed
+        expected_seed = rng.integers(1, 1000, endpoint=True)
+        assert sweep.params(i) == {"controller.eps": [0.5, 0.6][i // 4], "plant.T_v": expected_T_v,
+                                   "plant.noise_seed": expected_seed}
 
 
 def test_the_same_sweep_twice_gives_identical_csv(tmp_path):
