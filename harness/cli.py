@@ -63,6 +63,8 @@ def _write_comparison(out: Path, results: list[tuple[RunResult, dict]], md: str,
     if plots:
         from .results.plots import plot_overlay
         plot_overlay(out / "overlay.png", [r for r, _ in results])
+    from .results.report import comparison_report
+    comparison_report(out, results)
 
 
 def cmd_compare(a: argparse.Namespace) -> None:
@@ -110,7 +112,8 @@ def cmd_sweep(a: argparse.Namespace) -> None:
     from .sweep.run import run_sweep
     s = run_sweep(a.scenario, a.out, scheduler=a.scheduler, workers=a.workers, overrides=a.set,
                   stop_after=a.stop_after, quiet=a.quiet)
-    print(f"{s['runs_done']}/{s['runs_total']} runs: {s['ok']} ok, {s['failed']} failed, {s['diverged']} diverged; "
+    print(f"{s['runs_done']}/{s['runs_total']} runs: {s['ok']} ok, {s['failed']} failed, {s['diverged']} diverged, "
+          f"{s['timeout']} timed out; "
           f"settled within 2 %: {100 * s['share_settled_2pct']:.1f} %; meeting the claims: "
           f"{100 * s['share_meeting_claims']:.1f} %  ({a.out}/summary.md)")
 

@@ -64,3 +64,29 @@ def observer_metrics(t: np.ndarray, true: dict[str, np.ndarray], est: dict[str, 
         if key in true and key in est:
             out[f"hgo_rms_{key}"] = float(np.sqrt(np.mean((est[key][m] - true[key][m]) ** 2)))
     return out
+
+
+def _product(a: str, b: str) -> str:
+    """Unit of a product: 'L/min' x 's' -> 'L/min·s'; a dimensionless factor ('1' or '') drops out."""
+    a, b = ("" if x == "1" else x for x in (a, b))
+    wrap = "/" in a and b and not a.startswith("(")
+    return "·".join(x for x in (f"({a})" if wrap else a, b) if x) or "1"
+
+
+def metric_units(metrics: dict, output: str = "", control: str = "", estimates: dict[str, str] | None = None
+                 ) -> dict[str, str]:
+    """The unit of each metric in `metrics`, given the units of the output y, the control u and the
+    estimated states (e.g. {"x2": "L/min/s"}): times in s, overshoot in %, error integrals in y·s etc."""
+    y = output or "1"
+    units = {"rise_time": "s", "settling_time": "s", "diverged_at": "s", "overshoot": "%",
+             "sse": y, "offset": y, "iae": _product(y, "s"), "ise": _product(_square(y), "s"),
+             "itae": _product(y, "s²"), "peak_u": control or "1", "tv_u": control or "1"}
+    for key, unit in (estimates or {}).items():
+        units[f"hgo_rms_{key}"] = unit or "1"
+    return {k: units[k] for k in metrics if k in units}
+
+
+def _square(unit: str) -> str:
+    if unit in ("", "1"):
+        return "1"
+    return f"({unit})²" if "/" in unit or "·" in unit else f"{unit}²"

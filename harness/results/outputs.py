@@ -101,8 +101,23 @@ def prepare_dir(out: Path) -> Path:
     return out
 
 
+def metric_units_of(r: RunResult, metrics: dict[str, Any]) -> dict[str, str]:
+    """{metric: unit} of a run's metrics, from the units of its [metrics] roles in modelDescription.xml."""
+    from .metrics import metric_units
+    from .variables import of_scenario
+    info, roles = of_scenario(r.scenario), r.scenario.metrics
+
+    def unit(name: Any) -> str:
+        return info[name].unit if isinstance(name, str) and name in info else ""
+    return metric_units(metrics, unit(roles.get("output")), unit(roles.get("control")),
+                        {k: unit(v) for k, v in roles.get("estimates", {}).items()})
+
+
 def write_run(out: Path, r: RunResult, metrics: dict[str, Any], plots: bool = True) -> None:
-    """All files of one run in `out` (each written to a temporary name, then renamed)."""
+    """All files of one run in `out` (each written to a temporary name, then renamed): result.csv,
+    metrics.json (with a "units" map {metric: unit}, also added to `metrics` for the tables), the plots
+    and report.html."""
+    metrics.setdefault("units", metric_units_of(r, metrics))
     write_csv(out / "result.csv", r)
     meta = {"scenario": r.name, "step": r.scenario.step, "stop_time": r.scenario.stop_time,
             "coupling": r.scenario.coupling, "engine": r.engine, "wall_time_s": r.wall_time,
@@ -111,17 +126,33 @@ def write_run(out: Path, r: RunResult, metrics: dict[str, Any], plots: bool = Tr
     if plots:
         from .plots import plot_run
         plot_run(out, r)
+    from .report import run_report
+    run_report(out, r, metrics)
+
+
+def _fmt(v: Any) -> str:
+    if v is None or isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        return "-"
+    return f"{v:.4g}"
 
 
 def table(rows: list[tuple[str, dict[str, Any]]]) -> str:
-    """Markdown table of the main metrics of several runs."""
+    """Markdown table of the main metrics of several runs, units in the header (from each metrics' "units"
+    map); a run with several reference edges (a square reference) gets one more line per later edge with
+    that edge's rise time, settling time and overshoot."""
     keys = [k for k in METRIC_KEYS if any(k in m for _, m in rows)]
+    units: dict[str, str] = {}
+    for _, m in rows:
+        for k, u in m.get("units", {}).items():
+            units.setdefault(k, u)
 
-    def fmt(v: Any) -> str:
-        if v is None or (isinstance(v, float) and not math.isfinite(v)):
-            return "-"
-        return f"{v:.4g}"
-    lines = ["| run | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
+    def head(k: str) -> str:
+        return f"{k} [{units[k]}]" if units.get(k) else k
+    lines = ["| run | " + " | ".join(head(k) for k in keys) + " |", "|---|" + "---|" * len(keys)]
     for name, m in rows:
-        lines.append(f"| {name} | " + " | ".join(fmt(m.get(k)) for k in keys) + " |")
+        lines.append(f"| {name} | " + " | ".join(_fmt(m.get(k)) for k in keys) + " |")
+        for i, e in enumerate(m.get("edges", [])[1:], 2):
+            cells = [_fmt(e.get(k)) if k in ("rise_time", "settling_time", "overshoot") else "" for k in keys]
+            lines.append(f"| {name} edge {i}: t = {_fmt(e.get('time'))} s, {_fmt(e.get('from'))} -> "
+                         f"{_fmt(e.get('to'))} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -1,15 +1,30 @@
-"""PNG plots of a run, after the paper's figures 5-14, and the comparison overlay."""
+"""PNG plots of a run, after the paper's figures 5-14, and the comparison overlay.
+
+Every axis carries a label with the unit of its variables (modelDescription.xml), legends name the variable
+with its description ("plant.y - Glue flow h (eq. 10) [L/min]"). Y-limits are robust: the 1st-99th
+percentile of the values after the first 0.1 s (plus the reference), so the HGO peaking at t = 0 (eq. 21,
+h_i = alpha_i / eps^i) or a diverged run does not squeeze the rest to a flat line; what the limits clip is
+shown in a zoom panel on the start (HGO, filters, surfaces), a diverged run is cut where it leaves the limits
+and marked. A short transient gets a zoom panel beside the full run.
+"""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from ..files import write_atomic  # noqa: E402
 from ..master import RunResult  # noqa: E402
+from .metrics import step_metrics  # noqa: E402
+from .variables import Variable, axis_label, label, of_scenario  # noqa: E402
+
+SKIP = 0.1            # s: left out of the y-limits (observer peaking at t = 0)
+ZOOM_SHARE = 0.2      # a transient shorter than this share of the run gets a zoom panel
 
 
 def save_figure(fig, path: Path) -> None:
@@ -19,68 +34,194 @@ def save_figure(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def _pairs(r: RunResult, role: str) -> list[tuple[str, str]]:
-    return [(a, b) for a, b in r.scenario.metrics.get(role, []) if a in r.columns and b in r.columns]
+def robust_limits(t_list: list[np.ndarray], y_list: list[np.ndarray], skip: float = SKIP,
+                  pad: float = 0.08) -> tuple[float, float] | None:
+    """(low, high): the 1st-99th percentile of the finite values after the first `skip` seconds of each
+    series (all values if that leaves none), padded by `pad` of the span; None without finite values."""
+    parts = []
+    for t, y in zip(t_list, y_list):
+        y = np.asarray(y, dtype=float)
+        if y.size == 0:
+            continue
+        late = y[t >= t[0] + skip] if (t >= t[0] + skip).any() else y
+        parts.append(late[np.isfinite(late)])
+    values = np.concatenate(parts) if parts else np.array([])
+    if values.size == 0:
+        return None
+    lo, hi = (float(v) for v in np.percentile(values, [1, 99]))
+    span = hi - lo
+    if span <= 1e-12 * max(1.0, abs(hi)):
+        span = max(abs(hi) * 0.1, 1e-9)
+    return lo - pad * span, hi + pad * span
+
+
+def _cut(t: np.ndarray, y: np.ndarray, lim: tuple[float, float] | None) -> int:
+    """Length of the part of a diverged series to draw: up to where it leaves 1.5x the limits' span."""
+    if lim is None:
+        return len(y)
+    lo, hi = lim
+    margin = 0.25 * (hi - lo)
+    out = ~np.isfinite(y) | (y < lo - margin) | (y > hi + margin)
+    late = t >= t[0] + SKIP
+    bad = np.nonzero(out & late)[0]
+    return int(bad[0]) + 1 if bad.size else len(y)
+
+
+def _draw(a, t: np.ndarray, y: np.ndarray, lim, diverged_at: float | None, **kw) -> None:
+    """Plot y(t); a diverged series is cut where it leaves the limits, marked with an x, and its legend
+    entry says so."""
+    if diverged_at is None:
+        a.plot(t, y, **kw)
+        return
+    k = _cut(t, y, lim)
+    if "label" in kw:
+        kw["label"] = f"{kw['label']} (diverged at t = {diverged_at:.3g} s, cut)"
+    line, = a.plot(t[:k], y[:k], **kw)
+    if k:
+        yk = float(np.clip(y[k - 1], *lim)) if lim is not None and np.isfinite(y[k - 1]) else \
+            (lim[1] if lim is not None else 0.0)
+        a.plot([t[k - 1]], [yk], "x", color=line.get_color(), ms=10, mew=2)
+
+
+def _limit(a, lim) -> None:
+    if lim is not None:
+        a.set_ylim(*lim)
+
+
+def _transient_end(r: RunResult, y: np.ndarray, ref: np.ndarray) -> float | None:
+    """End of the first step's transient (2 % settling, eq.-free: from the record), if short against the run;
+    the zoom window then spans twice that."""
+    t = r.time
+    if len(t) < 3:
+        return None
+    changes = np.nonzero(ref != ref[0])[0]
+    k = int(changes[0]) if changes.size else len(t)
+    if k < 3:
+        return None
+    settle = step_metrics(t[:k], y[:k], float(y[0]), float(ref[0]))["settling_time"]
+    duration = t[-1] - t[0]
+    if not math.isfinite(settle) or settle <= 0 or settle > ZOOM_SHARE * duration:
+        return None
+    return t[0] + min(2 * settle + 10 * r.scenario.step, duration)
+
+
+def _diverged_at(r: RunResult) -> float | None:
+    return r.meta.get("diverged_at") if "diverged" in r.meta else None
 
 
 def plot_run(out: Path, r: RunResult) -> None:
     """tracking.png (figs. 5/10), control.png, filters.png (6/11), hgo.png (7-8/12-13), surfaces.png (9/14)."""
     m, c, t = r.scenario.metrics, r.columns, r.time
+    info = of_scenario(r.scenario)
     y, ref, u = c.get(m.get("output", "")), c.get(m.get("reference", "")), c.get(m.get("control", ""))
-    if y is not None and ref is not None:
-        fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-        a.plot(t, ref, "k--", label=m["reference"])
-        a.plot(t, y, label=m["output"])
-        a.set_ylabel("glue flow [L/min]")
-        a.legend()
-        b.plot(t, ref - y)
-        b.set_ylabel("tracking error [L/min]")
-        b.set_xlabel("time [s]")
-        a.set_title(f"{r.name}: glue flow tracking")
-        save_figure(fig, out / "tracking.png")
-    if u is not None:
+    div = _diverged_at(r)
+    if y is not None and ref is not None and len(t):
+        _tracking(out, r, t, y, ref, info, div)
+    if u is not None and len(t):
         fig, a = plt.subplots(figsize=(8, 3.5))
-        a.plot(t, u)
+        _draw(a, t, u, None, div, label=label(m["control"], info))
         a.set_yscale("symlog", linthresh=100)
-        a.set_ylabel("u (symlog)")
+        a.set_ylabel(axis_label("u (symlog)", [m["control"]], info))
         a.set_xlabel("time [s]")
+        a.legend(fontsize=8)
         a.set_title(f"{r.name}: control signal")
         save_figure(fig, out / "control.png")
     true, est = m.get("true_states", {}), m.get("estimates", {})
     hgo = [(true[k], est[k]) for k in true if k in est and true[k] in c and est[k] in c]
-    for pairs, fname, title in ((_pairs(r, "filters"), "filters.png", "first-order filters: input vs output"),
-                                (hgo, "hgo.png", "HGO estimates vs true states")):
-        if pairs:
-            fig, axes = plt.subplots(len(pairs), 1, figsize=(8, 3 * len(pairs)), sharex=True, squeeze=False)
-            for a, (p, q) in zip(axes[:, 0], pairs):
-                a.plot(t, c[p], label=p)
-                a.plot(t, c[q], "--", label=q)
-                a.legend()
-            axes[-1, 0].set_xlabel("time [s]")
-            axes[0, 0].set_title(f"{r.name}: {title}")
-            save_figure(fig, out / fname)
-    surfaces = [s for s in m.get("surfaces", []) if s in c]
-    if surfaces:
-        fig, axes = plt.subplots(len(surfaces), 1, figsize=(8, 2.5 * len(surfaces)), sharex=True, squeeze=False)
-        for a, s in zip(axes[:, 0], surfaces):
-            a.plot(t, c[s])
-            a.set_ylabel(s)
-        axes[-1, 0].set_xlabel("time [s]")
-        axes[0, 0].set_title(f"{r.name}: dynamic surfaces")
-        save_figure(fig, out / "surfaces.png")
+    filters = [(p, q) for p, q in m.get("filters", []) if p in c and q in c]
+    surfaces = [(s,) for s in m.get("surfaces", []) if s in c]
+    for groups, fname, title, what in (
+            (filters, "filters.png", "first-order filters: input vs output (eqs. 26, 31)", "filter"),
+            (hgo, "hgo.png", "HGO estimates vs true states (eqs. 18-21)", "state"),
+            (surfaces, "surfaces.png", "dynamic surfaces (eqs. 23, 28, 33)", "surface")):
+        if groups and len(t):
+            _panels(out / fname, r, groups, info, f"{r.name}: {title}", what, div)
+
+
+def _tracking(out: Path, r: RunResult, t, y, ref, info: dict[str, Variable], div: float | None) -> None:
+    m = r.scenario.metrics
+    end = _transient_end(r, y, ref)
+    cols = 2 if end is not None else 1
+    fig, axes = plt.subplots(2, cols, figsize=(8 + 3 * (cols - 1), 6), sharex="col", squeeze=False,
+                             gridspec_kw={"width_ratios": [3, 1.4][:cols]})
+    lim = robust_limits([t, t], [y, ref])
+    err = ref - y
+    elim = robust_limits([t], [err])
+    for j in range(cols):
+        a, b = axes[0, j], axes[1, j]
+        a.plot(t, ref, "k--", lw=1, label=label(m["reference"], info))
+        _draw(a, t, y, lim, div, label=label(m["output"], info))
+        _draw(b, t, err, elim, div)
+        a.set_ylabel(axis_label("glue flow", [m["output"], m["reference"]], info))
+        b.set_ylabel(axis_label("tracking error", [m["output"]], info))
+        b.set_xlabel("time [s]")
+        if j == 0:
+            _limit(a, lim)
+            _limit(b, elim)
+            a.legend(fontsize=8)
+            a.set_title(f"{r.name}: glue flow tracking")
+        else:
+            zoom = t <= end
+            a.set_xlim(t[0], end)
+            _limit(a, robust_limits([t[zoom]] * 2, [y[zoom], ref[zoom]], skip=0.0))
+            _limit(b, robust_limits([t[zoom]], [err[zoom]], skip=0.0))
+            a.set_title("first transient (zoom)")
+    save_figure(fig, out / "tracking.png")
+
+
+def _panels(path: Path, r: RunResult, groups: list[tuple[str, ...]], info: dict[str, Variable], title: str,
+            what: str, div: float | None) -> None:
+    """One row per group of variables: the run with robust limits (left), the first 0.5 s unclipped (right)."""
+    t = r.time
+    zoom = t <= t[0] + min(0.5, 0.25 * (t[-1] - t[0]) if len(t) > 1 else 0.5)
+    fig, axes = plt.subplots(len(groups), 2, figsize=(11, 2.8 * len(groups)), squeeze=False,
+                             gridspec_kw={"width_ratios": [3, 1.2]})
+    for row, names in enumerate(groups):
+        a, z = axes[row]
+        lim = robust_limits([t] * len(names), [r.columns[n] for n in names])
+        for k, n in enumerate(names):
+            style = {"ls": "--"} if k else {}
+            _draw(a, t, r.columns[n], lim, div, label=label(n, info), **style)
+            z.plot(t[zoom], r.columns[n][zoom], **style)
+        _limit(a, lim)
+        clipped = [n for n in names if lim is not None and np.nanmax(np.abs(r.columns[n])) > max(map(abs, lim))]
+        note = " (start clipped: see zoom)" if clipped else ""
+        a.set_ylabel(axis_label(what, list(names), info))
+        a.legend(fontsize=7, loc="best", title=note.strip(" ()") or None, title_fontsize=7)
+        z.set_title("first 0.5 s" if row == 0 else "", fontsize=9)
+        z.set_ylabel(axis_label("", list(names), info) or None)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 1].set_xlabel("time [s]")
+    axes[0, 0].set_title(title)
+    save_figure(fig, path)
 
 
 def plot_overlay(path: Path, runs: list[RunResult]) -> None:
-    """Flow of every run on one axis (with the first run's reference)."""
-    fig, a = plt.subplots(figsize=(8, 4.5))
-    for i, r in enumerate(runs):
-        m = r.scenario.metrics
-        if m.get("output") in r.columns:
-            if i == 0 and m.get("reference") in r.columns:
-                a.plot(r.time, r.columns[m["reference"]], "k--", lw=1, label="reference")
-            a.plot(r.time, r.columns[m["output"]], label=r.name)
-    a.set_xlabel("time [s]")
-    a.set_ylabel("glue flow [L/min]")
-    a.legend()
+    """Flow of every run on one axis (with the first run's reference) and the tracking error below; limits
+    from the runs that did not diverge, diverged runs cut and marked."""
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    drawn = [(r, r.columns[r.scenario.metrics["output"]], r.columns.get(r.scenario.metrics.get("reference", "")))
+             for r in runs if r.scenario.metrics.get("output") in r.columns and len(r.time)]
+    steady = [(r, y, ref) for r, y, ref in drawn if _diverged_at(r) is None] or drawn
+    lim = robust_limits([r.time for r, _, _ in steady] * 2,
+                        [y for _, y, _ in steady] + [ref for _, _, ref in steady if ref is not None])
+    errs = [(r, ref - y) for r, y, ref in drawn if ref is not None]
+    elim = robust_limits([r.time for r, e in errs if _diverged_at(r) is None] or [r.time for r, _ in errs],
+                         [e for r, e in errs if _diverged_at(r) is None] or [e for _, e in errs])
+    info: dict[str, Variable] = {}
+    for i, (r, y, ref) in enumerate(drawn):
+        info = info or of_scenario(r.scenario)
+        if i == 0 and ref is not None:
+            a.plot(r.time, ref, "k--", lw=1, label="reference")
+        _draw(a, r.time, y, lim, _diverged_at(r), label=r.name)
+    for r, e in errs:
+        _draw(b, r.time, e, elim, _diverged_at(r))
+    _limit(a, lim)
+    _limit(b, elim)
+    outputs = [r.scenario.metrics["output"] for r, _, _ in drawn]
+    a.set_ylabel(axis_label("glue flow", outputs, info))
+    b.set_ylabel(axis_label("tracking error", outputs, info))
+    b.set_xlabel("time [s]")
+    a.legend(fontsize=8)
     a.set_title("comparison")
     save_figure(fig, path)

@@ -59,7 +59,7 @@ def connect(scheduler: str | None, workers: int | None, timeout: float = 20.0):
                            f"({one_line(e)})") from None
         return client, None
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+                           dashboard_address=":0")
     return Client(cluster), cluster
 
 

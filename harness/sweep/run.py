@@ -89,7 +89,7 @@ def run_sweep(path: str | Path, out: str | Path, scheduler: str | None = None, w
             remaining = min(sweep.n_runs - len(done), stop_after if stop_after is not None else sweep.n_runs)
             timing = _execute(itertools.chain([first], todo), remaining, table, name, path, out, sweep, fmus,
                               Journal(out, done), scheduler, workers, quiet, batch)
-        summary = write_report(out, sweep, read_journal(out, sweep.n_runs), name)
+        summary = write_report(out, sweep, read_journal(out, sweep.n_runs), name, table, path.parent)
     finally:
         lock.close()
     return {**summary, "timing": timing}          # timing is not written: summary files stay reproducible
