@@ -1,5 +1,7 @@
 """Sweeps on Dask: same metrics as single runs, reproducible, resumable, failures kept, bad input refused."""
+import base64
 import json
+import re
 
 import numpy as np
 import pytest
@@ -49,6 +51,15 @@ def test_small_sweep_on_a_local_cluster_equals_single_runs(tmp_path):
         pool.close()
     assert (tmp_path / "out" / "summary.md").exists() and (tmp_path / "out" / "histograms.png").exists()
     assert (tmp_path / "out" / "sweep_plant_T_v.png").exists()
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["units"]["settling_time"] == "s" and summary["units"]["sse"] == "L/min"   # plant.y's unit
+    report = (tmp_path / "out" / "report.html").read_text()
+    for name in ("histograms.png", "sweep_plant_T_v.png"):
+        data = base64.b64encode((tmp_path / "out" / name).read_bytes()).decode()
+        assert f"data:image/png;base64,{data}" in report
+    assert re.findall(r'(?:src|href)="([^"]*)"', report) and all(
+        ref.startswith("data:") for ref in re.findall(r'(?:src|href)="([^"]*)"', report))
+    assert "[sweep.random]" in report and "GlueDosingPlant" in report
 
 
 def test_run_values_depend_on_seed_and_index_only(tmp_path):
