@@ -59,6 +59,8 @@ class SweepDef:
         if not 0 <= index < self.n_runs:
             raise IndexError(index)
         out: dict[str, Any] = self.grid_point(index // self.samples)
+        if not self.random:
+            return out
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, index])))
         for name in sorted(self.random):
             spec = self.random[name]
