@@ -162,3 +162,41 @@ def test_a_huge_grid_prepares_and_gives_any_point_without_listing_the_grid(tmp_p
     p = cli("sweep", str(path), "--out", str(tmp_path / "out"), "--quiet", "--stop-after", "0")
     assert p.returncode == 0, p.stderr
     assert "0/1000000000000 runs" in p.stdout
+
+
+def on_a_terminal(*args: str) -> tuple[int, str]:
+    """Run the CLI with stderr on a pseudo-terminal; returns (exit status, what the terminal showed)."""
+    import pty
+    import struct
+    import termios
+    master_fd, slave_fd = pty.openpty()
+    fcntl.ioctl(slave_fd, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))   # a 100-column terminal
+    p = subprocess.Popen([sys.executable, "-m", "harness", *args], cwd=ROOT, stdout=subprocess.DEVNULL,
+                         stderr=slave_fd, stdin=subprocess.DEVNULL)
+    os.close(slave_fd)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(master_fd, 4096)
+        except OSError:                                # the child closed the terminal
+            break
+        if not chunk:
+            break
+        shown += chunk
+    os.close(master_fd)
+    return p.wait(), shown.decode(errors="replace")
+
+
+def test_progress_bars_show_on_a_terminal_only_and_not_with_quiet(tmp_path):
+    path = write(tmp_path, GRID)
+    rc, shown = on_a_terminal("sweep", str(path), "--out", str(tmp_path / "a"), "--workers", "1")
+    assert rc == 0 and "sweep: 100%" in shown and "4/4" in shown
+    rc, shown = on_a_terminal("sweep", str(path), "--out", str(tmp_path / "b"), "--workers", "1", "--quiet")
+    assert rc == 0 and "sweep:" not in shown
+    p = cli("sweep", str(path), "--out", str(tmp_path / "c"), "--workers", "1")      # stderr is a pipe
+    assert p.returncode == 0 and "sweep:" not in p.stderr
+    # a run of ~1.6 s (controller solver step 1e-6 s, 6 s): the run's own bar over simulated time
+    slow = BASE.replace("solver_step = 1e-3", "solver_step = 1e-6").replace("stop_time = 3.0", "stop_time = 6.0")
+    rc, shown = on_a_terminal("run", str(write(tmp_path, slow, "slow.toml")), "--out", str(tmp_path / "r"),
+                              "--no-plots")
+    assert rc == 0 and "t = " in shown and "/6 s" in shown
