@@ -1,7 +1,9 @@
 """Sweeps on Dask: same metrics as single runs, reproducible, resumable, failures kept, bad input refused."""
 import base64
+import html
 import json
 import re
+import tomllib
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from fmuutil import ROOT
 from harness import master, scenario
 from harness.fmu import Pool
 from harness.results.outputs import compute_metrics
+from harness.sweep.definition import parse
 from harness.sweep.journal import read_journal
 from harness.sweep.run import prepare, run_sweep
 from harness.sweep.worker import with_parameters
@@ -59,7 +62,11 @@ def test_small_sweep_on_a_local_cluster_equals_single_runs(tmp_path):
         assert f"data:image/png;base64,{data}" in report
     assert re.findall(r'(?:src|href)="([^"]*)"', report) and all(
         ref.startswith("data:") for ref in re.findall(r'(?:src|href)="([^"]*)"', report))
-    assert "[sweep.random]" in report and "GlueDosingPlant" in report
+    assert "GlueDosingPlant" in report
+    as_run = tomllib.loads(html.unescape(re.search(r"<pre>(.*?)</pre>", report, re.S).group(1)))
+    again = parse(as_run["sweep"], "report")                     # the [sweep] table reads back
+    assert (again.grid, again.random, again.samples, again.seed) == (sweep.grid, sweep.random, 4, 7)
+    assert as_run["fmus"]["controller"]["parameters"] == table["fmus"]["controller"]["parameters"]
 
 
 def test_run_values_depend_on_seed_and_index_only(tmp_path):

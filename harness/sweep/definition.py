@@ -85,6 +85,11 @@ class SweepDef:
             out[name] = self.grid[name][digit]
         return {name: out[name] for name in self.grid}
 
+    def as_table(self) -> dict[str, Any]:
+        """The [sweep] table this definition reads back from (for report.html)."""
+        return {"seed": self.seed, "samples": self.samples, "run_timeout": self.run_timeout,
+                "grid": self.grid, "random": self.random, "claims": self.claims}
+
     def as_dict(self) -> dict[str, Any]:
         """The definition as recorded in sweep.json (and fingerprinted: run_timeout does not change results
         of runs that finish, so it is left out)."""

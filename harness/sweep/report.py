@@ -100,7 +100,7 @@ def write_report(out: Path, sweep: SweepDef, rows: dict[int, dict], name: str, t
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     plots = _plots(out, sweep, ok, units, info) if ok else []
     from ..results.report import sweep_report
-    sweep_report(out, name, summary, table or {}, sweep.as_dict(), fmus, units, plots)
+    sweep_report(out, name, summary, table or {}, sweep.as_table(), fmus, units, plots)
     return summary
 
 
