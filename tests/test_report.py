@@ -1,6 +1,8 @@
 """Results people look at (issue 12): units from modelDescription.xml, readable plots, per-edge tables,
 self-contained report.html in run, comparison and sweep folders."""
 import base64
+import shutil
+import subprocess
 import json
 import re
 import tomllib
@@ -199,3 +201,19 @@ def test_a_comparison_folder_gets_a_report_with_the_overlay(tmp_path):
     assert len(page.pre) == 5 and all(tomllib.loads(t)["name"].startswith("H_") for t in page.pre)
     for v in ("H_0.1ms", "H_10ms"):
         assert (out / v / "report.html").exists()
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed (optional check)")
+def test_a_browser_renders_the_report_from_the_file_alone(square, tmp_path):
+    out, _ = square
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    (alone / "report.html").write_bytes((out / "report.html").read_bytes())    # without the PNG files
+    shot = tmp_path / "shot.png"
+    p = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1000,1400",
+                        f"--screenshot={shot}", (alone / "report.html").as_uri()], capture_output=True, timeout=120)
+    assert shot.exists(), p.stderr[-500:]
+    from matplotlib.image import imread
+    pixels = imread(shot)[:, :, :3]
+    plot_area = pixels[400:1400]                     # below the tables: the first plot
+    assert plot_area.std() > 0.05 and (plot_area[:, :, 2] - plot_area[:, :, 0] > 0.3).any()   # blue lines
