@@ -33,7 +33,7 @@ from .signals import Signal, make_source
 
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
 CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
-FIRST_CHUNK = 1         # steps of the first (timing) chunk when chunks are sized by compute time
+FIRST_CHUNK = 16        # steps of the first (timing) chunk when chunks are sized by compute time
 
 
 @dataclass
@@ -240,12 +240,12 @@ class Timeout(RunError):
 
 def _next_chunk(m_prev: int, elapsed: float, timed: bool) -> int:
     """Steps of the next chunk: CHUNK, or with a deadline/progress about CHUNK_SECONDS of compute (growing
-    at most 4x per chunk, so that a run whose steps get slower is still checked about every CHUNK_SECONDS)."""
+    at most 8x per chunk, so that a run whose steps get slower is still checked about every CHUNK_SECONDS)."""
     if not timed:
         return CHUNK
     if elapsed <= 0:
-        return min(CHUNK, 4 * m_prev)
-    return max(1, min(CHUNK, 4 * m_prev, int(m_prev * CHUNK_SECONDS / elapsed)))
+        return min(CHUNK, 8 * m_prev)
+    return max(1, min(CHUNK, 8 * m_prev, int(m_prev * CHUNK_SECONDS / elapsed)))
 
 
 def _progress_bar(sc: Scenario, enabled: bool):
