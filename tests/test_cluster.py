@@ -34,11 +34,11 @@ BASE = (ROOT / "scenarios" / "robustness.toml").read_text().split("[sweep]")[0].
     'path = "../build', f'path = "{ROOT}/build').replace("stop_time = 20.0", "stop_time = 3.0")
 
 
-def clean_python(code: str, cwd, **kw) -> subprocess.Popen:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    env.update(TMPDIR=str(cwd), PYTHONNOUSERSITE="1")
+def clean_python(code: str, cwd, **env_extra) -> subprocess.Popen:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV", "DASK_"))}
+    env.update(TMPDIR=str(cwd), PYTHONNOUSERSITE="1", **env_extra)
     return subprocess.Popen([sys.executable, "-I", "-S", "-c", CLEAN + code], cwd=cwd, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, **kw)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def free_port() -> int:
@@ -50,12 +50,13 @@ def free_port() -> int:
 class Cluster:
     """`dask scheduler` and `dask worker` processes in a clean environment."""
 
-    def __init__(self, tmp):
-        self.tmp, self.port, self.workers = tmp, free_port(), []
+    def __init__(self, tmp, allowed_failures: int = 3):
+        self.tmp, self.port, self.workers, self.allowed_failures = tmp, free_port(), [], allowed_failures
         self.address = f"tcp://127.0.0.1:{self.port}"
         self.scheduler = clean_python(
             "from distributed.cli.dask_scheduler import main; "
-            f"main(['--host', '127.0.0.1', '--port', '{self.port}', '--no-dashboard'])", tmp)
+            f"main(['--host', '127.0.0.1', '--port', '{self.port}', '--no-dashboard'])", tmp,
+            DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=str(allowed_failures))
 
     def add_worker(self) -> subprocess.Popen:
         d = self.tmp / f"worker{len(self.workers)}"
@@ -79,8 +80,8 @@ class Cluster:
 
 
 @pytest.fixture
-def cluster(tmp_path):
-    c = Cluster(tmp_path)
+def cluster(tmp_path, request):
+    c = Cluster(tmp_path, getattr(request, "param", 3))
     yield c
     c.close()
 
@@ -99,9 +100,11 @@ def run_cli(path, out, address):
 
 
 def test_the_clean_worker_environment_cannot_import_harness(tmp_path):
-    p = clean_python("import distributed, fmpy, numpy, scipy, tqdm; import harness", tmp_path)
-    _, err = p.communicate(timeout=60)
-    assert p.returncode == 1 and "ModuleNotFoundError: No module named 'harness'" in err
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
+    p = subprocess.run([sys.executable, "-I", "-S", "-c", CLEAN + "import distributed, fmpy, numpy, scipy, tqdm; "
+                        "import harness"], cwd=tmp_path, env={**env, "PYTHONNOUSERSITE": "1"},
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and "ModuleNotFoundError: No module named 'harness'" in p.stderr
 
 
 def test_a_sweep_on_an_existing_cluster_ships_the_harness_to_its_workers(tmp_path, cluster):
@@ -129,6 +132,9 @@ def test_a_sweep_on_an_existing_cluster_ships_the_harness_to_its_workers(tmp_pat
     assert len(where) == 1 and where[0].startswith(str(tmp_path / "worker0")) and ".zip" in where[0]
 
 
+# allowed-failures 3 (Dask's default): the killed worker's batches are simply rerun; 0: they fail with
+# KilledWorker at once and the sweep reruns their runs one by one
+@pytest.mark.parametrize("cluster", [3, 0], indirect=True, ids=["rerun", "split"])
 def test_a_worker_killed_mid_sweep_loses_no_run_and_the_journal_stays_exactly_once(tmp_path, cluster):
     first = cluster.add_worker()
     # a controller solver step of 1e-6 s: ~0.8 s per 3 s run, so batches are in flight when the worker dies
@@ -153,3 +159,4 @@ def test_a_worker_killed_mid_sweep_loses_no_run_and_the_journal_stays_exactly_on
     indices = [json.loads(line)["index"] for line in (out / "runs.jsonl").read_text().splitlines()]
     assert sorted(indices) == list(range(10))          # every run once: none lost, none twice
     assert "10/10 runs: 10 ok" in stdout and "Traceback" not in stderr
+    assert ("running them one by one" in stderr) == (cluster.allowed_failures == 0)

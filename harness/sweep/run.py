@@ -11,6 +11,7 @@ import hashlib
 import itertools
 import json
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Any, Iterable, Iterator
@@ -110,11 +111,14 @@ def _execute(todo: Iterator[int], n_todo: int, table: dict, name: str, path: Pat
         t1 = time.perf_counter()
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
         size = batch or max(1, min(25, math.ceil(n_todo / (8 * n_workers))))
-        files = client.submit(payload, {"fmus": fmus, "native": _natives()}, pure=False)
+        data = {"fmus": fmus, "native": _natives()}
+        files = [client.submit(payload, data, pure=False)]
         base = str(path.parent.resolve())
 
         def submit(runs: list[tuple[int, dict]]):
-            return client.submit(run_batch, table, name, base, files, runs, sweep.run_timeout, pure=False)
+            if files[0].status == "error":             # its worker died while it ran: compute it again
+                files[0] = client.submit(payload, data, pure=False)
+            return client.submit(run_batch, table, name, base, files[0], runs, sweep.run_timeout, pure=False)
 
         def batches() -> Iterator[list[tuple[int, dict]]]:
             while chunk := list(itertools.islice(todo, size)):
@@ -130,6 +134,9 @@ def _execute(todo: Iterator[int], n_todo: int, table: dict, name: str, path: Pat
                 rows = fut.result()
             except KilledWorker:                  # the batch killed workers: run its runs one by one
                 rows = [] if len(runs) > 1 else [_crashed(*runs[0])]
+                if len(runs) > 1:
+                    bar.write(f"harness: warning: workers died running runs {runs[0][0]}..{runs[-1][0]}; "
+                              "running them one by one", file=sys.stderr)
                 for run in runs if len(runs) > 1 else []:
                     new = submit([run])
                     in_flight[new] = [run]
