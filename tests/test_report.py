@@ -189,6 +189,10 @@ def test_the_overlay_keeps_readable_limits_and_marks_diverged_runs(tmp_path, mon
     labels = [t.get_text() for t in flow.get_legend().get_texts()]
     assert sum("diverged at t =" in x for x in labels) == len(diverged)
     assert error.get_ylabel() == "tracking error [L/min]" and error.get_lines()
+    for r in diverged:                                        # a diverged run's own tracking plot
+        plots.plot_run(tmp_path, r)
+        lo, hi = saved["tracking.png"].axes[0].get_ylim()
+        assert np.nanmax(np.abs(r.columns["plant.y"])) > 1e3 and -100 < lo < hi < 100
 
 
 def test_a_comparison_folder_gets_a_report_with_the_overlay(tmp_path):

@@ -35,9 +35,10 @@ def save_figure(fig, path: Path) -> None:
 
 
 def robust_limits(t_list: list[np.ndarray], y_list: list[np.ndarray], skip: float = SKIP,
-                  pad: float = 0.08) -> tuple[float, float] | None:
-    """(low, high): the 1st-99th percentile of the finite values after the first `skip` seconds of each
-    series (all values if that leaves none), padded by `pad` of the span; None without finite values."""
+                  pad: float = 0.08, q: tuple[float, float] = (1, 99)) -> tuple[float, float] | None:
+    """(low, high): the q[0]-q[1] percentiles (default 1st-99th) of the finite values after the first
+    `skip` seconds of each series (all values if that leaves none), padded by `pad` of the span; None
+    without finite values."""
     parts = []
     for t, y in zip(t_list, y_list):
         y = np.asarray(y, dtype=float)
@@ -48,7 +49,7 @@ def robust_limits(t_list: list[np.ndarray], y_list: list[np.ndarray], skip: floa
     values = np.concatenate(parts) if parts else np.array([])
     if values.size == 0:
         return None
-    lo, hi = (float(v) for v in np.percentile(values, [1, 99]))
+    lo, hi = (float(v) for v in np.percentile(values, q))
     span = hi - lo
     if span <= 1e-12 * max(1.0, abs(hi)):
         span = max(abs(hi) * 0.1, 1e-9)
@@ -144,9 +145,14 @@ def _tracking(out: Path, r: RunResult, t, y, ref, info: dict[str, Variable], div
     cols = 2 if end is not None else 1
     fig, axes = plt.subplots(2, cols, figsize=(8 + 3 * (cols - 1), 6), sharex="col", squeeze=False,
                              gridspec_kw={"width_ratios": [3, 1.4][:cols]})
-    lim = robust_limits([t, t], [y, ref])
     err = ref - y
-    elim = robust_limits([t], [err])
+    if div is None:
+        lim, elim = robust_limits([t, t], [y, ref]), robust_limits([t], [err])
+    else:                         # a diverged run: limits from its part within 3x the reference's scale
+        tame = np.abs(y) <= 3 * max(float(np.max(np.abs(ref))), 1e-9)
+        lim = robust_limits([t[tame], t], [y[tame], ref], skip=0.0, q=(0, 100))
+        elim = robust_limits([t[tame]], [err[tame]], skip=0.0, q=(0, 100)) if tame.any() else \
+            robust_limits([t], [err])
     for j in range(cols):
         a, b = axes[0, j], axes[1, j]
         a.plot(t, ref, "k--", lw=1, label=label(m["reference"], info))
