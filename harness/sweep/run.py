@@ -17,11 +17,11 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from .. import native
-from ..errors import ScenarioError
+from ..errors import RunError, ScenarioError
 from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
-from .cluster import connect
+from .cluster import connect, one_line
 from .definition import SweepDef, parse
 from .journal import Journal, claim_dir, lock_dir, read_journal, repair_journal
 from .progress import progress
@@ -130,19 +130,29 @@ def _execute(todo: Iterator[int], n_todo: int, table: dict, name: str, path: Pat
         pending = as_completed(list(in_flight))
         for fut in pending:
             runs = in_flight.pop(fut)
+            rows: list[dict] = []
             try:
                 rows = fut.result()
-            except KilledWorker:                  # the batch killed workers: run its runs one by one
-                rows = [] if len(runs) > 1 else [_crashed(*runs[0])]
-                if len(runs) > 1:
+            except KilledWorker:
+                if files[0].status == "error":      # the FMU payload was lost with its worker: again
+                    retry = [runs]
+                elif len(runs) > 1:                 # the batch killed workers: run its runs one by one
                     bar.write(f"harness: warning: workers died running runs {runs[0][0]}..{runs[-1][0]}; "
                               "running them one by one", file=sys.stderr)
-                for run in runs if len(runs) > 1 else []:
-                    new = submit([run])
-                    in_flight[new] = [run]
+                    retry = [[run] for run in runs]
+                else:
+                    rows, retry = [_crashed(*runs[0])], []
+                for again in retry:
+                    new = submit(again)
+                    in_flight[new] = again
                     pending.add(new)
-            executed += len(journal.append(rows))
-            bar.update(len(rows))
+            except Exception as e:                  # noqa: BLE001 - not a run's failure: the worker's
+                raise RunError(f"{name}: a batch of runs {runs[0][0]}..{runs[-1][0]} failed on a worker "
+                               f"({one_line(e)}); finished runs are in {out / 'runs.jsonl'}: run the sweep "
+                               "again to resume") from None
+            written = journal.append(rows)
+            executed += len(written)
+            bar.update(len(written))
             nxt = next(source, None)
             if nxt is not None:
                 new = submit(nxt)
