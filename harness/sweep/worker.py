@@ -124,13 +124,23 @@ def run_batch(raw: dict, name: str, base_dir: str, files: dict[str, Any], runs: 
     for inst, (fname, blob) in files["fmus"].items():
         table["fmus"][inst]["path"] = str(_cached_file(fname, blob))
     if files.get("native") and not native.available():
-        native.LIBRARY = _cached_file(NATIVE_NAME, files["native"])
+        _use_native(files["native"])
     rows = []
     for index, params in runs:
         rows.append(run_one(table, name, Path(base_dir), index, params, _pool(), timeout))
         if rows[-1]["status"] in ("failed", "timeout"):
             _drop_pool()                         # an FMU left in its error state is not reused
     return rows
+
+
+def _use_native(blob: bytes) -> None:
+    """Step with the client's native library if it loads here (else the Python loop: same results)."""
+    original = native.LIBRARY
+    native.LIBRARY = _cached_file(NATIVE_NAME, blob)
+    try:
+        native._library()
+    except OSError:                              # another platform or C library: keep the Python loop
+        native.LIBRARY = original
 
 
 def _drop_pool() -> None:
