@@ -38,6 +38,7 @@ def write(tmp_path, text, name="sweep.toml"):
     return p
 
 
+@pytest.mark.dask
 def test_small_sweep_on_a_local_cluster_equals_single_runs(tmp_path):
     path = write(tmp_path, SMALL)
     s = run_sweep(path, tmp_path / "out", workers=2, quiet=True)
@@ -81,6 +82,7 @@ def test_run_values_depend_on_seed_and_index_only(tmp_path):
                                    "plant.noise_seed": expected_seed}
 
 
+@pytest.mark.dask
 def test_the_same_sweep_twice_gives_identical_csv(tmp_path):
     path = write(tmp_path, SMALL)
     run_sweep(path, tmp_path / "a", workers=2, quiet=True)
@@ -88,6 +90,7 @@ def test_the_same_sweep_twice_gives_identical_csv(tmp_path):
     assert (tmp_path / "a" / "sweep.csv").read_bytes() == (tmp_path / "b" / "sweep.csv").read_bytes()
 
 
+@pytest.mark.dask
 def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path):
     path, out = write(tmp_path, SMALL), tmp_path / "out"
     s = run_sweep(path, out, workers=1, stop_after=3, quiet=True)
@@ -101,6 +104,7 @@ def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path):
     assert sorted(json.loads(l)["index"] for l in lines if l.endswith("}")) == list(range(8))
 
 
+@pytest.mark.dask
 def test_failed_and_diverged_runs_are_kept_with_their_reason(tmp_path):
     # without the control limits eps = 0.001 at 10 ms sampling diverges; eps = -1 is refused by the FMU
     text = BASE.replace("limit_u = true", "limit_u = false") + """
@@ -138,6 +142,7 @@ def test_bad_sweep_definitions_give_one_line_and_exit_2(tmp_path, what, change, 
     assert len(lines) == 1 and words in lines[0], p.stderr
 
 
+@pytest.mark.dask
 def test_a_different_sweep_does_not_reuse_a_folder(tmp_path):
     out = tmp_path / "out"
     run_sweep(write(tmp_path, SMALL), out, workers=1, stop_after=1, quiet=True)

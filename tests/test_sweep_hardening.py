@@ -36,6 +36,7 @@ def lines(out):
     return [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
 
 
+@pytest.mark.dask
 def test_a_run_diverging_at_its_first_point_is_a_row_and_the_sweep_goes_on(tmp_path):
     # yd = 10 L/min is recorded from t = 0: beyond a bound of 1 the run diverges at its first recorded point
     text = GRID.replace("divergence_bound = 1e9", "divergence_bound = 1.0")
@@ -64,6 +65,7 @@ def test_any_exception_of_a_run_is_a_failed_row_with_one_line(tmp_path, monkeypa
     worker.cleanup()
 
 
+@pytest.mark.dask
 def test_a_run_past_run_timeout_becomes_a_timeout_row(tmp_path):
     # a controller solver step of 1e-7 s makes a 3 s run take ~8 s of compute (1e-6: 1.6 s for 6 s, measured)
     text = BASE + """
@@ -87,6 +89,7 @@ def test_a_bad_run_timeout_is_refused(value):
         parse({"grid": {"plant.T_v": [1.0]}, "run_timeout": value}, "s.toml")
 
 
+@pytest.mark.dask
 def test_a_concurrent_sweep_into_the_same_folder_is_refused(tmp_path):
     path, out = write(tmp_path, GRID.replace("stop_time = 3.0", "stop_time = 60.0")), tmp_path / "out"
     first = subprocess.Popen([sys.executable, "-m", "harness", "sweep", str(path), "--out", str(out), "--quiet",
@@ -107,6 +110,7 @@ def test_a_concurrent_sweep_into_the_same_folder_is_refused(tmp_path):
     assert sorted(r["index"] for r in lines(out)) == [0, 1, 2, 3]
 
 
+@pytest.mark.dask
 def test_worker_temp_folders_are_removed_when_the_sweep_ends(tmp_path):
     tmp = tmp_path / "tmp"
     tmp.mkdir()
@@ -119,6 +123,7 @@ def test_worker_temp_folders_are_removed_when_the_sweep_ends(tmp_path):
     assert not list(tmp.rglob("sweep-fmus-*"))
 
 
+@pytest.mark.dask
 def test_malformed_journal_lines_are_skipped_with_one_warning_and_rerun(tmp_path):
     path, out = write(tmp_path, GRID), tmp_path / "out"
     run_sweep(path, out, workers=1, stop_after=2, quiet=True)
@@ -187,6 +192,7 @@ def on_a_terminal(*args: str) -> tuple[int, str]:
     return p.wait(), shown.decode(errors="replace")
 
 
+@pytest.mark.dask
 def test_progress_bars_show_on_a_terminal_only_and_not_with_quiet(tmp_path):
     path = write(tmp_path, GRID)
     rc, shown = on_a_terminal("sweep", str(path), "--out", str(tmp_path / "a"), "--workers", "1")
