@@ -1,7 +1,8 @@
 """Scenario files (TOML): FMUs, parameters, connections, sources, experiment, recording, metrics.
 
-A scenario is checked completely before anything runs; every problem raises ScenarioError with one line
-that names the offending file, table or variable.
+A scenario is checked completely before anything runs: the raw file against the JSON Schema (every key of
+every table, the names), then the values (build); every problem raises ScenarioError with one line that
+names the offending file, table or variable. The format is documented in docs/scenario-format.md.
 """
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import ScenarioError
+from ..errors import ScenarioError
+from .schema import check_name, validate
 
 COUPLINGS = ("gauss-seidel", "jacobi")
+MAX_RECORD_BYTES = 2 * 1024 ** 3      # default limit of a run's recording (rows x variables x 8 bytes)
 
 
 @dataclass
@@ -50,6 +53,7 @@ class Scenario:
     divergence_bound: float
     on_divergence: str = "error"
     source_file: Path | None = None
+    max_record_bytes: int = MAX_RECORD_BYTES
 
     @property
     def n_steps(self) -> int:
@@ -96,40 +100,19 @@ def deep_merge(base: dict, override: dict) -> dict:
     return out
 
 
-def parse_value(text: str) -> Any:
-    """Value of a --set override: TOML syntax (1e-3, true, "x"), else the plain string."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def apply_overrides(raw: dict, overrides: list[str]) -> dict:
-    """Apply 'instance.param=value' overrides to the raw scenario table."""
-    out = copy.deepcopy(raw)
-    for item in overrides:
-        if "=" not in item:
-            raise ScenarioError(f"--set {item}: expected instance.param=value")
-        key, text = item.split("=", 1)
-        inst, param = split_name(key.strip(), f"--set {item}")
-        fmus = out.get("fmus", {})
-        if inst not in fmus:
-            raise ScenarioError(f"--set {item}: no FMU instance named '{inst}'")
-        fmus[inst].setdefault("parameters", {})[param] = parse_value(text.strip())
-    return out
-
-
 def load_raw(path: Path) -> dict:
-    """Read a scenario file as a TOML table."""
+    """Read a scenario file as a TOML table, checked against the scenario schema (keys and names)."""
     try:
         with open(path, "rb") as f:
-            return tomllib.load(f)
+            raw = tomllib.load(f)
     except FileNotFoundError:
         raise ScenarioError(f"{path}: scenario file not found") from None
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: invalid TOML: {e}") from None
     except OSError as e:
         raise ScenarioError(f"{path}: {e.strerror}") from None
+    validate(raw, str(path))
+    return raw
 
 
 def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
@@ -137,6 +120,8 @@ def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
     items = raw.get("variants")
     base = {k: v for k, v in raw.items() if k != "variants"}
     if items is None:
+        if "name" not in raw:
+            check_name(Path(where).stem, f"{where}: has no 'name', and its file name")
         return [(str(raw.get("name", Path(where).stem)), base)]
     if not isinstance(items, list) or not items:
         raise ScenarioError(f"{where}: 'variants' must be a non-empty array of tables")
@@ -144,6 +129,7 @@ def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
     for i, item in enumerate(items):
         if not isinstance(item, dict) or not isinstance(item.get("name"), str) or not item["name"]:
             raise ScenarioError(f"{where}: variants[{i}] needs a non-empty string 'name'")
+        check_name(item["name"], f"{where} [variants[{i}]]: name")
         if item["name"] in seen:
             raise ScenarioError(f"{where}: variant name '{item['name']}' is used twice")
         seen.add(item["name"])
@@ -153,10 +139,6 @@ def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
 
 def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     """Check a raw (merged) scenario table and turn it into a Scenario."""
-    unknown = set(raw) - {"name", "description", "experiment", "fmus", "connections", "sources", "record",
-                          "metrics", "sweep"}                  # [sweep] is read by harness.sweep only
-    if unknown:
-        raise ScenarioError(f"{where}: unknown top-level key(s) {', '.join(sorted(unknown))}")
     exp = _table(raw, "experiment", where)
     w = f"{where} [experiment]"
     start = _number(exp, "start_time", w, 0.0)
@@ -177,10 +159,9 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     on_div = exp.get("on_divergence", "error")
     if on_div not in ("error", "record"):
         raise ScenarioError(f"{w}: on_divergence must be 'error' or 'record', not {on_div!r}")
-    unknown_exp = set(exp) - {"start_time", "stop_time", "step", "coupling", "record_every", "divergence_bound",
-                              "on_divergence"}
-    if unknown_exp:
-        raise ScenarioError(f"{w}: unknown key(s) {', '.join(sorted(unknown_exp))}")
+    limit = exp.get("max_record_bytes", MAX_RECORD_BYTES)
+    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+        raise ScenarioError(f"{w}: max_record_bytes must be an integer >= 1, not {limit!r}")
 
     fmus_raw = _table(raw, "fmus", where)
     if not fmus_raw:
@@ -194,7 +175,10 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
         fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params))
 
     conns = []
-    for i, c in enumerate(raw.get("connections", [])):
+    conn_list = raw.get("connections", [])
+    if not isinstance(conn_list, list):
+        raise ScenarioError(f"{where}: 'connections' must be an array of tables")
+    for i, c in enumerate(conn_list):
         if not isinstance(c, dict) or not isinstance(c.get("from"), str) or not isinstance(c.get("to"), str):
             raise ScenarioError(f"{where}: connections[{i}] needs string 'from' and 'to'")
         conns.append(Connection(c["from"], c["to"]))
@@ -211,17 +195,4 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     return Scenario(name=name, description=str(raw.get("description", "")), fmus=fmus, connections=conns,
                     sources=dict(sources), start_time=start, stop_time=stop, step=step, coupling=coupling,
                     record_every=every, record=rec, metrics=dict(metrics), divergence_bound=bound,
-                    on_divergence=on_div)
-
-
-def load(path: str | Path, overrides: list[str] | None = None) -> list[Scenario]:
-    """Load a scenario file (and its variants) with optional --set overrides."""
-    path = Path(path)
-    raw = load_raw(path)
-    out = []
-    for name, table in variants(raw, str(path)):
-        table = apply_overrides(table, overrides or [])          # the command line wins over variants
-        sc = build(table, name, path.parent, f"{path}" + (f" (variant {name})" if "variants" in raw else ""))
-        sc.source_file = path
-        out.append(sc)
-    return out
+                    on_divergence=on_div, max_record_bytes=limit)
