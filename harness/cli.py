@@ -1,4 +1,4 @@
-"""Command line: python -m harness run | compare | info."""
+"""Command line: python -m harness run | compare | check | info | ssp | container | sweep (docs/harness-cli.md)."""
 from __future__ import annotations
 
 import argparse
@@ -7,10 +7,22 @@ from pathlib import Path
 
 from . import __version__
 from .errors import HarnessError, ScenarioError
-from .fmu import Pool, Unpacked
-from .master import RunResult, run
-from .results.outputs import compute_metrics, prepare_dir, table, write_json, write_run, write_text
-from .scenario import Scenario, load
+from .files import staged_dir
+from .fmu import Pool, read_description
+from .master import RunResult, resolve, run
+from .results.outputs import compute_metrics, table, write_json, write_run, write_text
+from .scenario import Scenario, check_name, load, load_raw
+
+EPILOG = """examples:
+  python -m harness run scenarios/paper_step.toml --out results/paper_step
+  python -m harness run scenarios/paper_step.toml --out /tmp/short --force \\
+      --set experiment.stop_time=2 --set controller.eps=0.02
+  python -m harness compare scenarios/paper_step.toml scenarios/practical_10ms.toml --out results/cmp
+  python -m harness check scenarios/*.toml
+  python -m harness info build/fmus/GlueDosingPlant.fmu
+
+Bad input prints one line 'harness: error: ...' and exits with 2; Ctrl-C exits with 130 and leaves nothing.
+Scenario format: docs/scenario-format.md; commands and options: docs/harness-cli.md."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -20,6 +32,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _scenarios(files: list[str], overrides: list[str]) -> list[Scenario]:
+    """Every run of the scenario files, with distinct names."""
     out = []
     for f in files:
         out += load(f, overrides)
@@ -30,9 +43,23 @@ def _scenarios(files: list[str], overrides: list[str]) -> list[Scenario]:
     return out
 
 
-def _run_all(scs: list[Scenario], out: Path, engine: str, quiet: bool, plots: bool,
-             subdirs: bool) -> list[tuple[RunResult, dict]]:
-    """Run every scenario first (nothing is written if one fails), then write all results."""
+def _overrides(a: argparse.Namespace) -> list[str]:
+    """--set items, with --max-record-bytes as experiment.max_record_bytes (last, so it wins)."""
+    extra = [f"experiment.max_record_bytes={a.max_record_bytes}"] if getattr(a, "max_record_bytes", None) else []
+    return list(a.set) + extra
+
+
+def _run_dir(out: Path, name: str) -> Path:
+    """The folder of run `name` inside `out` (names are validated; this keeps it so)."""
+    check_name(name, "run name")
+    d = out / name
+    if d.resolve().parent != out.resolve():
+        raise ScenarioError(f"run name {name!r} is not a plain folder name")
+    return d
+
+
+def _run_all(scs: list[Scenario], engine: str, quiet: bool) -> list[tuple[RunResult, dict]]:
+    """Run every scenario (nothing is written if one fails) and compute its metrics."""
     pool = Pool()
     try:
         results = []
@@ -41,69 +68,92 @@ def _run_all(scs: list[Scenario], out: Path, engine: str, quiet: bool, plots: bo
             results.append((r, compute_metrics(r)))
     finally:
         pool.close()
-    for r, m in results:
-        d = prepare_dir(out / r.name) if subdirs else out
-        write_run(d, r, m, plots=plots)
     return results
 
 
-def cmd_run(a: argparse.Namespace) -> None:
-    scs = load(a.scenario, a.set)
-    out = prepare_dir(Path(a.out))
-    results = _run_all(scs, out, a.engine, a.quiet, not a.no_plots, subdirs=len(scs) > 1)
+def _write_all(out: Path, results: list[tuple[RunResult, dict]], plots: bool, subdirs: bool) -> str:
+    """Write every run (one folder each if `subdirs`) and, for several, the comparison; returns the table."""
+    for r, m in results:
+        d = _run_dir(out, r.name) if subdirs else out
+        d.mkdir(exist_ok=True)
+        write_run(d, r, m, plots=plots)
     md = table([(r.name, m) for r, m in results])
-    if len(results) > 1:
-        _write_comparison(out, results, md, not a.no_plots)
+    if len(results) > 1 or subdirs:
+        write_text(out / "comparison.md", md)
+        write_json(out / "comparison.json", {r.name: m for r, m in results})
+        if plots:
+            from .results.plots import plot_overlay
+            plot_overlay(out / "overlay.png", [r for r, _ in results])
+    return md
+
+
+def _run_into(out: str, scs: list[Scenario], a: argparse.Namespace, subdirs: bool) -> None:
+    """Run, then write into a staged folder renamed to `out` when complete (locked against a second run)."""
+    with staged_dir(Path(out), force=a.force) as tmp:
+        results = _run_all(scs, a.engine, a.quiet)
+        md = _write_all(tmp, results, not a.no_plots, subdirs)
     print(md, end="")
 
 
-def _write_comparison(out: Path, results: list[tuple[RunResult, dict]], md: str, plots: bool) -> None:
-    write_text(out / "comparison.md", md)
-    write_json(out / "comparison.json", {r.name: m for r, m in results})
-    if plots:
-        from .results.plots import plot_overlay
-        plot_overlay(out / "overlay.png", [r for r, _ in results])
+def cmd_run(a: argparse.Namespace) -> None:
+    scs = load(a.scenario, _overrides(a))
+    _run_into(a.out, scs, a, subdirs=len(scs) > 1)
 
 
 def cmd_compare(a: argparse.Namespace) -> None:
-    scs = _scenarios(a.scenarios, a.set)
-    out = prepare_dir(Path(a.out))
-    results = _run_all(scs, out, a.engine, a.quiet, not a.no_plots, subdirs=True)
-    md = table([(r.name, m) for r, m in results])
-    _write_comparison(out, results, md, not a.no_plots)
-    print(md, end="")
+    _run_into(a.out, _scenarios(a.scenarios, _overrides(a)), a, subdirs=True)
+
+
+def cmd_check(a: argparse.Namespace) -> None:
+    """Validate scenario files (schema, names, FMUs, variables, types, recording size) without running."""
+    from .limits import check_record_size
+    for f in a.scenarios:
+        raw = load_raw(Path(f))
+        scs = load(f, _overrides(a))
+        if "sweep" in raw:
+            from .sweep.definition import parse
+            parse(raw["sweep"], f)
+        pool = Pool()
+        try:
+            for sc in scs:
+                w = resolve(sc, pool)
+                check_record_size(sc, len(w.rec))
+        finally:
+            pool.close()
+        print(f"{f}: ok ({len(scs)} run{'s' if len(scs) != 1 else ''})")
 
 
 def cmd_info(a: argparse.Namespace) -> None:
-    u = Unpacked(Path(a.fmu))
-    try:
-        md = u.md
-        print(f"{md.modelName} (FMI {md.fmiVersion}): {md.description or ''}")
-        if md.defaultExperiment:
-            d = md.defaultExperiment
-            print(f"default experiment: start {d.startTime}, stop {d.stopTime}, step {d.stepSize}")
-        print(f"{'name':<24} {'causality':<10} {'type':<8} {'unit':<10} {'start':>12}  description")
-        for v in md.modelVariables:
-            print(f"{v.name:<24} {v.causality:<10} {v.type:<8} {v.unit or '':<10} {str(v.start or ''):>12}  "
-                  f"{v.description or ''}")
-    finally:
-        u.cleanup()
+    md = read_description(Path(a.fmu))                   # from the archive: nothing is extracted
+    print(f"{md.modelName} (FMI {md.fmiVersion}): {md.description or ''}")
+    if md.defaultExperiment:
+        d = md.defaultExperiment
+        print(f"default experiment: start {d.startTime}, stop {d.stopTime}, step {d.stepSize}")
+    print(f"{'name':<24} {'causality':<10} {'type':<8} {'unit':<10} {'start':>12}  description")
+    for v in md.modelVariables:
+        print(f"{v.name:<24} {v.causality:<10} {v.type:<8} {v.unit or '':<10} {str(v.start or ''):>12}  "
+              f"{v.description or ''}")
+
+
+def _one(a: argparse.Namespace, what: str) -> Scenario:
+    scs = load(a.scenario, a.set)
+    if len(scs) != 1:
+        raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; {what} holds one system")
+    if a.name is not None:
+        check_name(a.name, "--name")
+    return scs[0]
 
 
 def cmd_ssp(a: argparse.Namespace) -> None:
     from .export.ssp import export
-    scs = load(a.scenario, a.set)
-    if len(scs) != 1:
-        raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; an SSP holds one system")
-    print(export(scs[0], Path(a.out), a.name or scs[0].name, a.expose))
+    sc = _one(a, "an SSP")
+    print(export(sc, Path(a.out), a.name or sc.name, a.expose))
 
 
 def cmd_container(a: argparse.Namespace) -> None:
     from .export.container import build
-    scs = load(a.scenario, a.set)
-    if len(scs) != 1:
-        raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; a container holds one system")
-    print(build(scs[0], Path(a.out), a.name or scs[0].name))
+    sc = _one(a, "a container")
+    print(build(sc, Path(a.out), a.name or sc.name))
 
 
 def cmd_sweep(a: argparse.Namespace) -> None:
@@ -115,54 +165,88 @@ def cmd_sweep(a: argparse.Namespace) -> None:
           f"{100 * s['share_meeting_claims']:.1f} %  ({a.out}/summary.md)")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 for bad input or a failed run)."""
-    p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.")
-    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
+            "experiment.stop_time=2); VALUE in TOML syntax; repeatable, applied after the variants")
+
+
+def _byte_count(text: str) -> int:
+    """--max-record-bytes: an integer number of bytes (1e9 and 2_000_000_000 are accepted)."""
+    try:
+        value = float(text.replace("_", ""))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of bytes: {text!r}") from None
+    if not value >= 1 or value != int(value) or value > 2 ** 62:
+        raise argparse.ArgumentTypeError(f"must be a whole number of bytes >= 1, not {text!r}")
+    return int(value)
+
+
+def _parser() -> _Parser:
+    p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.",
+                epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}",
+                   help="print the harness version and exit")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser, metavar="COMMAND")
     common = _Parser(add_help=False)
-    common.add_argument("--out", required=True, help="output folder")
-    common.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE",
-                        help="override a parameter (TOML value syntax), repeatable")
+    common.add_argument("--out", required=True, metavar="DIR",
+                        help="output folder; must not exist or be empty (see --force); written complete or not at all")
+    common.add_argument("--force", action="store_true", help="replace a non-empty output folder")
+    common.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     common.add_argument("--engine", choices=("auto", "native", "python"), default="auto",
                         help="stepping loop: native C loop (default when built) or the Python reference loop")
+    common.add_argument("--max-record-bytes", type=_byte_count, metavar="N",
+                        help="refuse a run whose recording exceeds N bytes (default 2 GiB; "
+                             "same as --set experiment.max_record_bytes=N)")
     common.add_argument("--quiet", action="store_true", help="no progress display")
     common.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     r = sub.add_parser("run", parents=[common], help="run a scenario (all its variants)")
-    r.add_argument("scenario")
+    r.add_argument("scenario", help="scenario file (.toml)")
     r.set_defaults(fn=cmd_run)
     c = sub.add_parser("compare", parents=[common], help="run several scenarios, write a table and an overlay")
-    c.add_argument("scenarios", nargs="+")
+    c.add_argument("scenarios", nargs="+", metavar="scenario", help="scenario files (.toml)")
     c.set_defaults(fn=cmd_compare)
-    i = sub.add_parser("info", help="print the variables of an FMU")
-    i.add_argument("fmu")
+    k = sub.add_parser("check", help="validate scenarios (schema, names, FMUs, variables, sizes) without running")
+    k.add_argument("scenarios", nargs="+", metavar="scenario", help="scenario files (.toml)")
+    k.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
+    k.add_argument("--max-record-bytes", type=_byte_count, metavar="N", help="limit of a run's recording in bytes")
+    k.set_defaults(fn=cmd_check)
+    i = sub.add_parser("info", help="print the variables of an FMU (read from the archive, not extracted)")
+    i.add_argument("fmu", help="the .fmu file")
     i.set_defaults(fn=cmd_info)
     s = sub.add_parser("ssp", help="export a scenario as an SSP 1.0 package")
-    s.add_argument("scenario")
+    s.add_argument("scenario", help="scenario file (.toml) without variants")
     s.add_argument("--out", required=True, help="the .ssp file to write")
     s.add_argument("--name", help="system name (default: the scenario name)")
     s.add_argument("--expose", action="append", default=[], metavar="INSTANCE.OUTPUT",
                    help="an unconnected output to expose as a connector, repeatable")
-    s.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    s.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     s.set_defaults(fn=cmd_ssp)
-    k = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmpy container)")
-    k.add_argument("scenario")
-    k.add_argument("--out", required=True, help="the .fmu file to write")
-    k.add_argument("--name", help="model name (default: the scenario name)")
-    k.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
-    k.set_defaults(fn=cmd_container)
+    b = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmpy container)")
+    b.add_argument("scenario", help="scenario file (.toml) without variants")
+    b.add_argument("--out", required=True, help="the .fmu file to write")
+    b.add_argument("--name", help="model name (default: the scenario name)")
+    b.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
+    b.set_defaults(fn=cmd_container)
     w = sub.add_parser("sweep", help="run a [sweep] of a scenario on Dask (local cluster by default)")
-    w.add_argument("scenario")
+    w.add_argument("scenario", help="scenario file (.toml) with a [sweep] table")
     w.add_argument("--out", required=True, help="output folder (resumes a sweep already there)")
     w.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     w.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
-    w.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    w.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     w.add_argument("--stop-after", type=int, metavar="N", help="run at most N more runs, then stop")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(fn=cmd_sweep)
-    a = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status (2 for bad input or a failed run, 130 after Ctrl-C)."""
     try:
+        a = _parser().parse_args(argv)
         a.fn(a)
     except HarnessError as e:
-        print(f"harness: error: {e}", file=sys.stderr)
+        print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(("\n" if sys.stderr.isatty() else "") + "harness: interrupted", file=sys.stderr)   # after ^C / progress
+        return 130
     return 0

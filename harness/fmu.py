@@ -1,34 +1,47 @@
-"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: extract once, capture the FMU's log, set/get by name."""
+"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: check the archive, extract once (harness.archives), capture
+the FMU's log, set/get by name."""
 from __future__ import annotations
 
 import shutil
-import tempfile
 from ctypes import c_void_p
 from pathlib import Path
 from typing import Any
 
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
+from . import archives
 from .errors import FmuError, ScenarioError
+
+
+def read_description(path: Path) -> Any:
+    """The model description of the FMU `path`, read from the checked archive without extracting it."""
+    if not path.is_file():
+        raise ScenarioError(f"{path}: FMU file not found")
+    infos = {i.filename: i for i in archives.check_archive(path)}
+    md_info = infos.get("modelDescription.xml")
+    if md_info is None:
+        raise ScenarioError(f"{path}: not an FMU (no modelDescription.xml)")
+    if md_info.file_size > archives.MAX_XML_BYTES:
+        raise ScenarioError(f"{path}: modelDescription.xml is {md_info.file_size} bytes, more than "
+                            f"{archives.MAX_XML_BYTES}")
+    try:
+        return read_model_description(str(path), validate=False)
+    except Exception as e:                           # fmpy raises plain exceptions for bad archives
+        raise ScenarioError(f"{path}: not a readable FMU ({' '.join(str(e).split())})") from None
 
 
 class Unpacked:
     """An FMU archive extracted once; instances are made from it."""
 
     def __init__(self, path: Path):
-        if not path.is_file():
-            raise ScenarioError(f"{path}: FMU file not found")
-        try:
-            self.md = read_model_description(str(path), validate=False)
-        except Exception as e:                       # fmpy raises plain exceptions for bad archives
-            raise ScenarioError(f"{path}: not a readable FMU ({e})") from None
+        self.md = read_description(path)
         if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
             raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation FMU")
         self.path = path
-        self.dir = extract(str(path), tempfile.mkdtemp(prefix="harness-fmu-"))
+        self.dir = str(archives.extract(path, prefix="harness-fmu-"))
         self.variables = {v.name: v for v in self.md.modelVariables}
 
     def variable(self, name: str, where: str) -> Any:

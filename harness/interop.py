@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 import tempfile
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -81,10 +80,11 @@ def run_fmpy_ssp(ssp: Path, sc: Scenario) -> np.ndarray:
     the SSD's parameter bindings itself)."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import read_ssv
-    with tempfile.TemporaryDirectory() as d:
-        with zipfile.ZipFile(ssp) as z:
-            z.extractall(d)
-            ssv = next(n for n in z.namelist() if n.endswith(".ssv"))
-        params = read_ssv(os.path.join(d, ssv))
+    from .archives import check_archive, read_member
+    ssv = next(i.filename for i in check_archive(ssp) if i.filename.endswith(".ssv"))
+    with tempfile.TemporaryDirectory() as d:                 # only the parameter set, read safely
+        path = os.path.join(d, "parameters.ssv")
+        Path(path).write_bytes(read_member(ssp, ssv))
+        params = read_ssv(path)
     return simulate_ssp(str(ssp), start_time=sc.start_time, stop_time=sc.stop_time, step_size=sc.step,
                         parameter_set=params)

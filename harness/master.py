@@ -29,6 +29,7 @@ from fmpy.fmi1 import FMICallException
 
 from .errors import FmuError, RunError, ScenarioError
 from .fmu import Instance, Pool
+from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
 
@@ -236,6 +237,7 @@ def _fmu_failure(sc: Scenario, w: Wiring, rec: np.ndarray, times: np.ndarray, n:
 def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) -> RunResult:
     """Run one scenario with FMUs from `pool`; engine 'native', 'python' or 'auto' (native if built)."""
     w = resolve(sc, pool)
+    check_record_size(sc, len(w.rec))                       # before anything is allocated or initialized
     if engine == "auto":
         engine = "native" if native.available() else "python"
     try:

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +27,10 @@ def _column(r: RunResult, role: str) -> np.ndarray | None:
 
 
 def edges(t: np.ndarray, ref: np.ndarray, y0: float) -> list[tuple[int, float, float]]:
-    """Reference steps as (start index, level before, level after); the first starts at t[0] from y0."""
+    """Reference steps as (start index, level before, level after); the first starts at t[0] from y0.
+    Empty for an empty record."""
+    if len(ref) == 0:
+        return []
     out = [(0, y0, float(ref[0]))]
     for k in np.nonzero(np.diff(ref) != 0)[0] + 1:
         if k < len(ref) - 1:                      # an edge at the last sample has no response yet
@@ -41,6 +43,12 @@ def compute_metrics(r: RunResult) -> dict[str, Any]:
     integrals, control effort and HGO estimate errors, for the roles named in the scenario's [metrics]."""
     t, y, ref, u = r.time, _column(r, "output"), _column(r, "reference"), _column(r, "control")
     m: dict[str, Any] = {}
+    if len(t) == 0:                              # diverged at the first recorded point: nothing to measure
+        if "diverged_at" in r.meta:
+            m["diverged_at"] = r.meta["diverged_at"]
+        for k in ("rise_time", "settling_time", "overshoot", "sse"):
+            m[k] = float("nan")
+        return m
     if y is not None and ref is not None:
         steps = edges(t, ref, float(y[0]))
         per_edge = []
@@ -87,18 +95,6 @@ def write_json(path: Path, obj: Any) -> None:
 
 def write_text(path: Path, text: str) -> None:
     write_atomic(path, lambda p: p.write_text(text))
-
-
-def prepare_dir(out: Path) -> Path:
-    """Create the output folder, or fail with one line if it cannot be written."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise ScenarioError(f"{out}: output folder is not writable ({e.strerror})") from None
-    return out
 
 
 def write_run(out: Path, r: RunResult, metrics: dict[str, Any], plots: bool = True) -> None:
