@@ -185,7 +185,8 @@ def _parser() -> _Parser:
                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}",
                    help="print the harness version and exit")
-    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser, metavar="COMMAND")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser, metavar="COMMAND",
+                           help="what to do (python -m harness COMMAND --help for its options)")
     common = _Parser(add_help=False)
     common.add_argument("--out", required=True, metavar="DIR",
                         help="output folder; must not exist or be empty (see --force); written complete or not at all")

@@ -28,6 +28,10 @@ def write_atomic(path: Path, write: Callable[[Path], object]) -> None:
             tmp.unlink()
 
 
+def _unwritable(out: Path, e: OSError) -> ScenarioError:
+    return ScenarioError(f"{out}: output folder is not writable ({e.strerror})")
+
+
 def _make_parents(folder: Path) -> list[Path]:
     """Create the missing ancestors of `folder`; returns those created (deepest last)."""
     missing = [p for p in [folder, *folder.parents] if not p.exists()][::-1]
@@ -40,7 +44,10 @@ def _make_parents(folder: Path) -> list[Path]:
 def _lock(out: Path) -> Iterator[None]:
     """Hold an exclusive flock on `.NAME.lock` beside `out`; a second holder is refused with one line."""
     path = out.with_name(f".{out.name}.lock")
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise _unwritable(out, e) from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -74,19 +81,20 @@ def staged_dir(out: Path, force: bool = False) -> Iterator[Path]:
     try:
         created = _make_parents(out.parent)
     except OSError as e:
-        raise ScenarioError(f"{out}: output folder is not writable ({e.strerror})") from None
+        raise _unwritable(out, e) from None
     try:
         with _lock(out):
             if out.is_dir() and any(out.iterdir()) and not force:
                 raise ScenarioError(f"{out}: output folder is not empty (use --force to replace it)")
-            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+            try:
+                tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+            except OSError as e:
+                raise _unwritable(out, e) from None
             try:
                 yield tmp
                 _replace(tmp, out)
             finally:
                 shutil.rmtree(tmp, ignore_errors=True)
-    except PermissionError as e:
-        raise ScenarioError(f"{out}: output folder is not writable ({e.strerror})") from None
     except BaseException:
         for p in reversed(created):
             try:

@@ -53,7 +53,7 @@ def valid_name(value: object) -> bool:
 def check_name(value: object, what: str) -> str:
     """`value` if it is a valid scenario/variant name, else a ScenarioError naming it."""
     if not valid_name(value):
-        raise ScenarioError(f"{what} {value!r} is not a valid name ({NAME_RULE})")
+        raise ScenarioError(f"{what} {value!r} is not valid ({NAME_RULE})")
     return str(value)
 
 
