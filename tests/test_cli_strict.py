@@ -81,7 +81,7 @@ TYPOS = [
     ("sweep.random spec", lambda t: t + '\n[sweep.random]\n"plant.T_v" = { dist = "normal", rel_sdd = 0.2 }\n',
      ' [sweep.random."plant.T_v"]: unknown key \'rel_sdd\' (did you mean \'rel_sd\'?)'),
     ("sweep distribution", lambda t: t + '\n[sweep.random]\n"plant.T_v" = { dist = "gauss", sd = 0.2 }\n',
-     ' [sweep.random."plant.T_v"]: unknown distribution \'gauss\' (valid: normal, uniform, integers, choice)'),
+     ' [sweep.random."plant.T_v"]: unknown distribution \'gauss\' (dist = one of normal, uniform, integers, choice)'),
     ("sweep.claims", lambda t: t + '\n[sweep.claims]\nsettle_time = 1.0\n',
      " [sweep.claims]: unknown key 'settle_time' (did you mean 'settling_time'?)"),
     ("sweep.grid", lambda t: t + '\n[sweep.grid]\n"plant.T_v" = 3.0\n', ' [sweep.grid]: \'plant.T_v\' must be an array'),

@@ -74,10 +74,12 @@ def _close(word: str, candidates: list[str]) -> str | None:
     return close[0] if close else None
 
 
-def unknown_message(here: str, kind: str, word: str, valid: list[str]) -> str:
-    """'HERE: unknown KIND 'word' (did you mean 'closest'?)', or the valid words if none is close."""
+def unknown_message(here: str, kind: str, word: str, valid: list[str], key: str | None = None) -> str:
+    """'HERE: unknown KIND 'word' (did you mean 'closest'?)', or the valid words if none is close
+    ('key = one of ...' for the value of `key`)."""
     close = _close(word, valid)
-    hint = f"did you mean '{close}'?" if close else f"valid: {', '.join(valid)}"
+    listing = f"{key} = one of {', '.join(valid)}" if key else f"valid: {', '.join(valid)}"
+    hint = f"did you mean '{close}'?" if close else listing
     return f"{here}: unknown {kind} {word!r} ({hint})"
 
 
@@ -102,7 +104,7 @@ def _message(e: ValidationError, where: str) -> str:
     parent = f"{where} [{_table(path[:-1])}]" if len(path) > 1 else where
     if e.validator == "enum":
         label = {"type": "source type", "dist": "distribution"}.get(str(key), str(key))
-        return unknown_message(parent, label, str(e.instance), [str(o) for o in e.validator_value])
+        return unknown_message(parent, label, str(e.instance), [str(o) for o in e.validator_value], str(key))
     if key == "name":
         return f"{parent}: name {e.instance!r} is not valid ({NAME_RULE})"
     if e.validator == "pattern":
@@ -113,6 +115,8 @@ def _message(e: ValidationError, where: str) -> str:
                  "object": "a table", "array": "an array"}
         want = " or ".join(shown.get(k, k) for k in kinds)
         return f"{parent}: '{key}' must be {want}, not {e.instance!r}"
+    if e.validator == "minItems" and e.validator_value == 1:
+        return f"{parent}: '{key}' must be a non-empty array"
     if e.validator in ("minimum", "minItems", "maxItems"):
         limit = {"minimum": ">=", "minItems": "at least", "maxItems": "at most"}[str(e.validator)]
         unit = " items" if e.validator != "minimum" else ""
