@@ -84,8 +84,10 @@ def staged_dir(out: Path, force: bool = False) -> Iterator[Path]:
         raise _unwritable(out, e) from None
     try:
         with _lock(out):
-            if out.is_dir() and any(out.iterdir()) and not force:
-                raise ScenarioError(f"{out}: output folder is not empty (use --force to replace it)")
+            if out.is_dir() and any(out.iterdir()):
+                if not force:
+                    raise ScenarioError(f"{out}: output folder is not empty (use --force to replace it)")
+                _check_replaceable(out)
             try:
                 tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
             except OSError as e:
@@ -102,6 +104,20 @@ def staged_dir(out: Path, force: bool = False) -> Iterator[Path]:
             except OSError:
                 break
         raise
+
+
+RESULT_MARKERS = ("metrics.json", "comparison.json")     # a folder holding one of these was written by a run
+
+
+def _check_replaceable(out: Path) -> None:
+    """--force replaces only an earlier result folder, never the working folder, a parent of it, or a folder
+    that holds no result."""
+    cwd = Path.cwd().resolve()
+    if out.resolve() == cwd or out.resolve() in cwd.parents:
+        raise ScenarioError(f"{out}: refusing to replace the current folder or one of its parents")
+    if not any((out / m).is_file() for m in RESULT_MARKERS):
+        raise ScenarioError(f"{out}: not a harness result folder (no {' or '.join(RESULT_MARKERS)}); "
+                            "--force replaces only earlier results: remove it yourself or choose another --out")
 
 
 def _replace(tmp: Path, out: Path) -> None:

@@ -156,3 +156,18 @@ def test_compare_writes_one_folder_per_run_atomically(tmp_path):
     assert p.returncode == 0, p.stderr
     assert sorted(os.listdir(out)) == ["comparison.json", "comparison.md", "other", "plant_pid"]
     assert "not empty" in _one_line(cli("compare", str(a), str(b), "--out", str(out), "--quiet"))
+
+
+def test_force_replaces_only_an_earlier_result(tmp_path):
+    s = write(tmp_path, SHORT)
+    notes = tmp_path / "notes"
+    notes.mkdir()
+    (notes / "thesis.tex").write_text("precious")
+    line = _one_line(cli("run", str(s), "--out", str(notes), "--quiet", "--force"))
+    assert "not a harness result folder" in line
+    assert (notes / "thesis.tex").read_text() == "precious"
+    work = tmp_path / "work"
+    (work / "sub").mkdir(parents=True)
+    (work / "metrics.json").write_text("{}")
+    line = _one_line(cli("run", str(s), "--out", str(work), "--quiet", "--force", cwd=work / "sub"))
+    assert "current folder or one of its parents" in line and (work / "sub").is_dir()
