@@ -111,9 +111,9 @@ memcheck: $(foreach m,$(MODELS),$(BUILD)/memcheck/$(m))
 	    $(BUILD)/memcheck/$$m --cycles 10000 || exit 1; done
 
 run: fmus
-	$(PY) -m harness run scenarios/paper_step.toml --out results/paper_step
-	$(PY) -m harness run scenarios/paper_square.toml --out results/paper_square
-	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers
+	$(PY) -m harness run scenarios/paper_step.toml --out results/paper_step --force
+	$(PY) -m harness run scenarios/paper_square.toml --out results/paper_square --force
+	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers --force
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
 test: fmus $(FUZZERS)
