@@ -34,14 +34,15 @@ def read_description(path: Path) -> Any:
 
 
 class Unpacked:
-    """An FMU archive extracted once; instances are made from it."""
+    """An FMU archive, checked and its model description read; extracted once, when the first instance is
+    made (reading variables needs no extraction)."""
 
     def __init__(self, path: Path):
         self.md = read_description(path)
         if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
             raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation FMU")
         self.path = path
-        self.dir = str(archives.extract(path, prefix="harness-fmu-"))
+        self._dir: str | None = None
         self.variables = {v.name: v for v in self.md.modelVariables}
 
     def variable(self, name: str, where: str) -> Any:
@@ -51,8 +52,17 @@ class Unpacked:
         except KeyError:
             raise ScenarioError(f"{where}: {self.md.modelName} has no variable '{name}'") from None
 
+    @property
+    def dir(self) -> str:
+        """The folder the archive is extracted to (extracted safely on first use)."""
+        if self._dir is None:
+            self._dir = str(archives.extract(self.path, prefix="harness-fmu-"))
+        return self._dir
+
     def cleanup(self) -> None:
-        shutil.rmtree(self.dir, ignore_errors=True)
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None
 
 
 class Instance:
