@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError
-from .schema import check_name, validate
+from .schema import check_name, schema, validate
 
-COUPLINGS = ("gauss-seidel", "jacobi")
+COUPLINGS = tuple(schema()["$defs"]["experiment"]["properties"]["coupling"]["enum"])
+ON_DIVERGENCE = tuple(schema()["$defs"]["experiment"]["properties"]["on_divergence"]["enum"])
 MAX_RECORD_BYTES = 2 * 1024 ** 3      # default limit of a run's recording (rows x variables x 8 bytes)
 
 
@@ -157,8 +158,8 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
         raise ScenarioError(f"{w}: record_every must be an integer >= 1, not {every!r}")
     bound = _number(exp, "divergence_bound", w, 1e12, positive=True)
     on_div = exp.get("on_divergence", "error")
-    if on_div not in ("error", "record"):
-        raise ScenarioError(f"{w}: on_divergence must be 'error' or 'record', not {on_div!r}")
+    if on_div not in ON_DIVERGENCE:
+        raise ScenarioError(f"{w}: on_divergence must be one of {', '.join(ON_DIVERGENCE)}, not {on_div!r}")
     limit = exp.get("max_record_bytes", MAX_RECORD_BYTES)
     if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
         raise ScenarioError(f"{w}: max_record_bytes must be an integer >= 1, not {limit!r}")

@@ -69,6 +69,12 @@ def _table(path: list[Any]) -> str:
     return out
 
 
+def _short(value: Any, width: int = 60) -> str:
+    """repr(value), cut to `width` characters (a message stays one readable line)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= width else text[:width - 3] + "..."
+
+
 def _close(word: str, candidates: list[str]) -> str | None:
     close = difflib.get_close_matches(word, candidates, n=1)
     return close[0] if close else None
@@ -102,25 +108,26 @@ def _message(e: ValidationError, where: str) -> str:
         return f"{here}: '{missing}' is missing"
     key = path[-1] if path else None
     parent = f"{where} [{_table(path[:-1])}]" if len(path) > 1 else where
+    what = f"item {key}" if isinstance(key, int) else f"'{key}'"
     if e.validator == "enum":
         label = {"type": "source type", "dist": "distribution"}.get(str(key), str(key))
         return unknown_message(parent, label, str(e.instance), [str(o) for o in e.validator_value], str(key))
     if key == "name":
-        return f"{parent}: name {e.instance!r} is not valid ({NAME_RULE})"
+        return f"{parent}: name {_short(e.instance)} is not valid ({NAME_RULE})"
     if e.validator == "pattern":
-        return f"{parent}: '{key}' = {e.instance!r} must be 'instance.variable'"
+        return f"{parent}: {what} = {_short(e.instance)} must be 'instance.variable'"
     if e.validator == "type":
         kinds = e.validator_value if isinstance(e.validator_value, list) else [e.validator_value]
         shown = {"number": "a number", "integer": "an integer", "string": "a string", "boolean": "true or false",
                  "object": "a table", "array": "an array"}
         want = " or ".join(shown.get(k, k) for k in kinds)
-        return f"{parent}: '{key}' must be {want}, not {e.instance!r}"
+        return f"{parent}: {what} must be {want}, not {_short(e.instance)}"
     if e.validator == "minItems" and e.validator_value == 1:
-        return f"{parent}: '{key}' must be a non-empty array"
+        return f"{parent}: {what} must be a non-empty array"
     if e.validator in ("minimum", "minItems", "maxItems"):
         limit = {"minimum": ">=", "minItems": "at least", "maxItems": "at most"}[str(e.validator)]
         unit = " items" if e.validator != "minimum" else ""
-        return f"{parent}: '{key}' must be {limit} {e.validator_value}{unit}, not {e.instance!r}"
+        return f"{parent}: {what} must be {limit} {e.validator_value}{unit}, not {_short(e.instance)}"
     return f"{here}: {e.message}"
 
 
@@ -130,7 +137,7 @@ def _depth_first(e: ValidationError) -> tuple[int, int]:
 
 
 def _leaf(e: ValidationError) -> ValidationError:
-    """The most specific error under an allOf / if-then wrapper."""
+    """The most specific error under an anyOf / oneOf wrapper (allOf and if-then report their own)."""
     while e.context:
         e = min(e.context, key=_depth_first)
     return e
