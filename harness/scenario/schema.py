@@ -69,7 +69,7 @@ def _table(path: list[Any]) -> str:
     return out
 
 
-def _short(value: Any, width: int = 60) -> str:
+def _short(value: Any, width: int = 80) -> str:
     """repr(value), cut to `width` characters (a message stays one readable line)."""
     text = " ".join(repr(value).split())
     return text if len(text) <= width else text[:width - 3] + "..."
