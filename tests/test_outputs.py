@@ -145,7 +145,8 @@ def test_variant_names_cannot_escape_the_output_folder(tmp_path):
     work.mkdir(parents=True)
     line = _one_line(cli("run", str(write(work, text)), "--out", str(work / "out"), "--quiet"))
     assert "name '../../x' is not valid" in line
-    assert sorted(os.listdir(tmp_path)) == ["a"] and os.listdir(work) == ["s.toml"]
+    # out/../../x would be a/x: nothing may appear anywhere
+    assert os.listdir(tmp_path) == ["a"] and os.listdir(tmp_path / "a") == ["b"] and os.listdir(work) == ["s.toml"]
 
 
 def test_compare_writes_one_folder_per_run_atomically(tmp_path):
