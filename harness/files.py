@@ -28,16 +28,26 @@ def write_atomic(path: Path, write: Callable[[Path], object]) -> None:
             tmp.unlink()
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _unwritable(out: Path, e: OSError) -> ScenarioError:
     return ScenarioError(f"{out}: output folder is not writable ({e.strerror})")
 
 
 def _make_parents(folder: Path) -> list[Path]:
     """Create the missing ancestors of `folder`; returns those created (deepest last)."""
-    missing = [p for p in [folder, *folder.parents] if not p.exists()][::-1]
-    for p in missing:
-        p.mkdir()
-    return missing
+    created = []
+    for p in [p for p in [folder, *folder.parents] if not p.exists()][::-1]:
+        try:
+            p.mkdir()
+            created.append(p)
+        except FileExistsError:                  # made by someone else meanwhile: not ours to remove
+            pass
+    return created
 
 
 @contextmanager
@@ -90,6 +100,7 @@ def staged_dir(out: Path, force: bool = False) -> Iterator[Path]:
                 _check_replaceable(out)
             try:
                 tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+                tmp.chmod(0o777 & ~_umask())          # mkdtemp makes it private; a result folder is not
             except OSError as e:
                 raise _unwritable(out, e) from None
             try:
@@ -132,6 +143,8 @@ def _replace(tmp: Path, out: Path) -> None:
         if old is not None:
             os.rename(old, out)              # put the previous result back
         raise
-    if old is not None:
+    if old is not None and old.is_symlink():             # --out was a link to a folder: the link is replaced
+        old.unlink()
+    elif old is not None:
         shutil.rmtree(old, ignore_errors=True)
 
