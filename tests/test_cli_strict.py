@@ -166,3 +166,12 @@ def test_check_validates_without_running(tmp_path):
     huge = cli("check", str(write(tmp_path, SHORT, "ok.toml")), "--set", "experiment.stop_time=1e9")
     assert huge.returncode == 2 and "record_every" in huge.stderr
     assert sorted(x.name for x in tmp_path.iterdir()) == ["ok.toml", "s.toml"]    # nothing written
+
+
+def test_export_names_are_checked_before_they_reach_a_file(tmp_path):
+    for cmd, out in (("ssp", "x.ssp"), ("container", "x.fmu")):
+        p = cli(cmd, str(ROOT / "scenarios" / "paper_step.toml"), "--out", str(tmp_path / out), "--name", "../x")
+        assert p.returncode == 2 and p.stderr.strip().splitlines() == [
+            f"harness: error: --name '../x' is not valid (letters, digits, '_', '.', '-', starting with a letter "
+            "or '_', no '..', at most 64 characters)"], p.stderr
+    assert list(tmp_path.iterdir()) == []
