@@ -40,7 +40,7 @@ $(foreach d,$(MODEL_DIRS),$(eval $(call DISCOVER,$(d),$(call model_id,$(d)))))
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp container fuzz memcheck clean FORCE
+.PHONY: all venv fmus run check test bench ssp container fuzz memcheck clean FORCE
 all: fmus
 
 venv: $(STAMP)
@@ -115,6 +115,11 @@ run: fmus
 	$(PY) -m harness run scenarios/paper_square.toml --out results/paper_square
 	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
+
+# fast tier: everything but the slow, Dask, other-tool, wine and fuzz tests (<= 30 s)
+FAST := not slow and not dask and not interop and not wine and not fuzz
+check: fmus
+	$(PY) -m pytest -q -m "$(FAST)" tests
 
 test: fmus $(FUZZERS)
 	$(PY) -m pytest -q tests

@@ -52,9 +52,11 @@ class Instance:
         self.fmu = cls(guid=self.md.guid, unzipDirectory=unpacked.dir, modelIdentifier=identifier,
                        instanceName=name)
         self.log: list[tuple[int, str]] = []
+        self.categories: list[str] = []                    # log category of each entry of self.log
 
-        def logger(_env, _name, status, _category, message):
+        def logger(_env, _name, status, category, message):
             self.log.append((status, message.decode(errors="replace")))
+            self.categories.append(category.decode(errors="replace") if category else "")
 
         # Our own logger per instance, without fmpy's addLoggerProxy: that proxy keeps ONE global target, so
         # with several instances every message goes to the last registered logger, and to freed memory once
@@ -75,8 +77,14 @@ class Instance:
         return self.vars[name].valueReference
 
     def last_error(self) -> str:
+        """The last message logged with status Discard or worse."""
         errors = [m for s, m in self.log if s >= 2]
         return errors[-1] if errors else "no message logged"
+
+    def last_error_category(self) -> str:
+        """The log category of the last message logged with status Discard or worse ('' if none)."""
+        cats = [c for (s, _), c in zip(self.log, self.categories) if s >= 2]
+        return cats[-1] if cats else ""
 
     def call(self, what: str, fn, *args):
         """Run an fmpy call; an FMI error becomes FmuError naming this instance and its log message."""
@@ -133,6 +141,7 @@ class Pool:
             inst = self._instances[key] = Instance(self.unpacked(path), name)
         elif inst.used:
             inst.log.clear()
+            inst.categories.clear()
             inst.call("fmi2Reset", inst.fmu.reset)
         inst.used = True
         return inst

@@ -154,31 +154,43 @@ def _initialize(sc: Scenario, w: Wiring) -> None:
         inst.call("fmi2ExitInitializationMode", inst.fmu.exitInitializationMode)
 
 
+class _Stop(Exception):
+    """Raised inside the Python loop to end the chunk with a Failure."""
+
+    def __init__(self, failure: native.Failure):
+        self.failure = failure
+
+
 def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np.ndarray, out: np.ndarray,
-                  final_row: int) -> tuple[int, int, str] | None:
-    """Reference implementation of native.cosim_run (same calls in the same order); None on success,
-    else (fmu index, step index, failing call)."""
+                  final_row: int) -> native.Failure | None:
+    """Reference implementation of native.cosim_run (same calls in the same order, same failure kinds);
+    None on success, else the Failure."""
     fmus = [i.fmu for i in w.instances]
     jacobi = sc.coupling == "jacobi"
-    at = [0, 0, ""]                                      # fmu, step, call of the call in progress
 
-    def copy(c, n):
-        sf, svr, df, dvr = c
-        at[:] = sf, n, "fmi2GetReal"
-        v = fmus[sf].getReal([svr])
-        at[:] = df, n, "fmi2SetReal"
-        fmus[df].setReal([dvr], v)
+    def checked(fn, f: int, n: int, call: str, where: str, item: int, *args):
+        try:
+            return fn(*args)
+        except FMICallException as e:
+            raise _Stop(native.Failure(native.STATUS, f, n, call, where, item, int(e.status))) from None
+
+    def copy(k: int, n: int) -> None:
+        sf, svr, df, dvr = w.conns[k]
+        v = checked(fmus[sf].getReal, sf, n, "fmi2GetReal", "connection", k, [svr])
+        if not math.isfinite(v[0]):
+            raise _Stop(native.Failure(native.NON_FINITE, sf, n, "fmi2GetReal", "connection", k))
+        checked(fmus[df].setReal, df, n, "fmi2SetReal", "connection", k, [dvr], v)
 
     def sample(n: int, i: int, row: int) -> None:
         for k, (f, vr, _) in enumerate(w.sources):
-            at[:] = f, n, "fmi2SetReal"
-            fmus[f].setReal([vr], [float(src_values[i, k])])
-        for c in w.conns:
-            copy(c, n)
+            checked(fmus[f].setReal, f, n, "fmi2SetReal", "source", k, [vr], [float(src_values[i, k])])
+        for k in range(len(w.conns)):
+            copy(k, n)
         if row >= 0:
             for k, (f, vr) in enumerate(w.rec):
-                at[:] = f, n, "fmi2GetReal"
-                out[row, k] = fmus[f].getReal([vr])[0]
+                out[row, k] = checked(fmus[f].getReal, f, n, "fmi2GetReal", "record", k, [vr])[0]
+                if not math.isfinite(out[row, k]):
+                    raise _Stop(native.Failure(native.NON_FINITE, f, n, "fmi2GetReal", "record", k))
 
     try:
         for i in range(n_steps):
@@ -187,15 +199,14 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
             sample(n, i, n // sc.record_every if n % sc.record_every == 0 else -1)
             for j, fmu in enumerate(fmus):
                 if not jacobi and j > 0:
-                    for c in w.conns:
+                    for k, c in enumerate(w.conns):
                         if c[2] == j:
-                            copy(c, n)
-                at[:] = j, n, "fmi2DoStep"
-                fmu.doStep(t, sc.step)
+                            copy(k, n)
+                checked(fmu.doStep, j, n, "fmi2DoStep", "doStep", -1, t, sc.step)
         if final_row >= 0:
             sample(n0 + n_steps, n_steps, final_row)
-    except FMICallException:
-        return at[0], at[1], at[2]
+    except _Stop as stop:
+        return stop.failure
     return None
 
 
@@ -218,19 +229,36 @@ def _check_divergence(sc: Scenario, w: Wiring, rec: np.ndarray, rows: slice, tim
                        rows.start + int(r))
 
 
+NON_FINITE_CATEGORY = "logNonFinite"      # log category our FMUs use when a step made a value non-finite
+
+
 def _fmu_failure(sc: Scenario, w: Wiring, rec: np.ndarray, times: np.ndarray, n: int,
-                 failure: tuple[int, int, str]) -> None:
-    """An FMU call failed at step `step`: a divergence if the rows before it (or the FMU's own refusal of a
-    non-finite value) say so, else an FMU error."""
-    f, step, call = failure
+                 failure: native.Failure) -> None:
+    """A chunk stopped at communication point `failure.step`: a divergence if the recorded rows before it say
+    so, if a value read from an FMU was non-finite, or if the FMU refused its step because a value became
+    non-finite (its error's log category says so); else an FMU error."""
     every = sc.record_every
+    step = failure.step
     _check_divergence(sc, w, rec, slice(n // every, (step - 1) // every + 1), times)
     t_fail = sc.start_time + step * sc.step
-    message = w.instances[f].last_error()
-    if "non-finite" in message:                  # our FMUs refuse NaN/Inf with this wording
-        raise Diverged(f"{sc.name}: diverged: {w.names[f]} at t = {t_fail:.6g} s: {message}",
-                       min(len(times) - 1, max(0, (step - 1) // every + 1)))
-    raise RunError(f"{sc.name}: {w.names[f]}: {call} failed at t = {t_fail:.6g} s: {message}")
+    row = min(len(times) - 1, max(0, (step - 1) // every + 1))
+    name = w.names[failure.fmu]
+    if failure.kind == native.NON_FINITE:
+        what = (w.record[failure.item] if failure.where == "record"
+                else f"the connection {_connection_name(w, failure.item)}")
+        raise Diverged(f"{sc.name}: diverged: {what} is non-finite at t = {t_fail:.6g} s", row)
+    inst = w.instances[failure.fmu]
+    message = inst.last_error()
+    if inst.last_error_category() == NON_FINITE_CATEGORY:
+        raise Diverged(f"{sc.name}: diverged: {name} at t = {t_fail:.6g} s: {message}", row)
+    raise RunError(f"{sc.name}: {name}: {failure.call} failed at t = {t_fail:.6g} s: {message}")
+
+
+def _connection_name(w: Wiring, k: int) -> str:
+    sf, svr, df, dvr = w.conns[k]
+    src = next(v.name for v in w.instances[sf].md.modelVariables if v.valueReference == svr and v.type == "Real")
+    dst = next(v.name for v in w.instances[df].md.modelVariables if v.valueReference == dvr and v.type == "Real")
+    return f"{w.names[sf]}.{src} -> {w.names[df]}.{dst}"
 
 
 def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) -> RunResult:

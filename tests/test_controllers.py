@@ -77,6 +77,7 @@ def test_boundary_layer_removes_chattering():
 
 
 @pytest.mark.parametrize("controller", ["HgoSmcDsc", "BacksteppingSmc"])
+@pytest.mark.slow
 def test_control_limits_hold_and_the_loop_settles(controller):
     """|u| <= 200 (u ~ 98 is needed for 10 L/min): the time-optimal transition takes 5.3 s, so settling
     cannot be faster; the loop must still settle and u must never leave the limits."""

@@ -253,10 +253,10 @@ def test_time_is_start_plus_n_h_and_last_successful_time():
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_every_variable_is_documented_in_the_readme(model):
-    """Each variable appears in README.md in backticks (`name`), or within a range like `xhat1..3`."""
+def test_every_variable_is_documented(model):
+    """Each variable appears in docs/models.md in backticks (`name`), or within a range like `xhat1..3`."""
     import re
-    readme = (fmu_path(model).parents[2] / "README.md").read_text()
+    readme = (fmu_path(model).parents[2] / "docs" / "models.md").read_text()
     ranges = {f"{stem}{i}" for stem, a, b in re.findall(r"`(\w*?)(\d)\.\.(\d)`", readme)
               for i in range(int(a), int(b) + 1)}
     missing = [v.name for v in read_model_description(str(fmu_path(model))).modelVariables

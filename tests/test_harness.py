@@ -128,6 +128,7 @@ def test_table_source_interpolates(tmp_path):
     np.testing.assert_allclose(g(np.array([0, 0.5, 1.0, 2])), [0, 0, 10, 10])
 
 
+@pytest.mark.slow
 def test_cli_run_end_to_end(tmp_path):
     out = tmp_path / "out"
     p = cli("run", str(write(tmp_path, PLANT_PID)), "--out", str(out), "--set", "controller.Kp=60.0", "--quiet")
@@ -145,6 +146,7 @@ def test_cli_info_lists_variables():
     assert p.returncode == 0 and "d_ext" in p.stdout and "L/min" in p.stdout
 
 
+@pytest.mark.slow
 def test_cli_compare_writes_table_and_overlay(tmp_path):
     a = write(tmp_path, PLANT_PID.replace("stop_time = 40.0", "stop_time = 2.0"), "a.toml")
     b = write(tmp_path, PLANT_PID.replace("stop_time = 40.0", "stop_time = 2.0").replace('name = "plant_pid"',

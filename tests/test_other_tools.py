@@ -16,6 +16,8 @@ from harness.errors import ScenarioError
 from harness.fmu import Pool
 from harness_util import write
 
+pytestmark = pytest.mark.interop
+
 PAPER = ROOT / "scenarios" / "paper_step.toml"
 
 

@@ -10,6 +10,7 @@ from harness_util import cli
 FUZZ = ROOT / "build" / "fuzz"
 
 
+@pytest.mark.fuzz
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("seed", [11, 12])
 def test_fuzzed_call_sequences_break_no_property(model, seed):

@@ -48,6 +48,7 @@ def test_practical_10ms_approach_is_monotone(pool):
     assert np.max(y) - 10.0 < 0.01
 
 
+@pytest.mark.slow
 def test_sampling_limit_breaks_where_notes_say(pool):
     m = run_all("sampling_limit.toml", pool)
     assert m["H_0.1ms"]["overshoot"] <= 0.1 and m["H_0.1ms"]["settling_time"] <= 1.0

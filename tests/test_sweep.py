@@ -12,6 +12,8 @@ from harness.sweep.run import prepare, run_sweep
 from harness.sweep.worker import with_parameters
 from harness_util import cli
 
+pytestmark = pytest.mark.dask
+
 BASE = (ROOT / "scenarios" / "robustness.toml").read_text().split("[sweep]")[0].replace(
     'path = "../build', f'path = "{ROOT}/build').replace("stop_time = 20.0", "stop_time = 6.0")
 SMALL = BASE + """

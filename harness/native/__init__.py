@@ -1,8 +1,13 @@
-"""ctypes binding of the native stepping loop (harness/native/cosim_loop.c, built by `make fmus`)."""
+"""ctypes binding of the native stepping loop (harness/native/cosim_loop.c, built by `make fmus`).
+
+The binding checks the library's ABI (version and struct sizes) before the first call and passes every
+array with its length; a mismatch is a RuntimeError naming both sides, never a crash.
+"""
 from __future__ import annotations
 
 import ctypes as C
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -14,23 +19,44 @@ if TYPE_CHECKING:
 
 LIBRARY = Path(os.environ.get("HARNESS_NATIVE_LIB",
                               Path(__file__).resolve().parents[2] / "build" / "harness" / "libcosimloop.so"))
-_CALLS = {0: "fmi2SetReal", 1: "fmi2GetReal", 2: "fmi2DoStep"}
+ABI_VERSION = 2
 _lib = None
+
+# failure kinds and calls of CosimResult (cosim_loop.c)
+OK, STATUS, NON_FINITE, BAD_ARGUMENT = 0, 1, 2, 3
+CALLS = {0: "fmi2SetReal", 1: "fmi2GetReal", 2: "fmi2DoStep"}
+WHERE = {0: "connection", 1: "source", 2: "record", 3: "doStep"}
 
 _IP, _UP, _DP, _VP = C.POINTER(C.c_int), C.POINTER(C.c_uint), C.POINTER(C.c_double), C.POINTER(C.c_void_p)
 
 
 class _Loop(C.Structure):
-    _fields_ = [("n_fmus", C.c_int), ("comp", _VP), ("do_step", _VP), ("get_real", _VP), ("set_real", _VP),
+    _fields_ = [("abi_version", C.c_int), ("struct_size", C.c_size_t),
+                ("n_fmus", C.c_int), ("comp", _VP), ("do_step", _VP), ("get_real", _VP), ("set_real", _VP),
                 ("order", _IP), ("jacobi", C.c_int),
                 ("n_conn", C.c_int), ("conn_src", _IP), ("conn_dst", _IP), ("conn_src_vr", _UP),
                 ("conn_dst_vr", _UP),
-                ("n_src", C.c_int), ("src_dst", _IP), ("src_vr", _UP), ("src_values", _DP),
-                ("n_rec", C.c_int), ("rec_fmu", _IP), ("rec_vr", _UP), ("every", C.c_long), ("rec_out", _DP)]
+                ("n_src", C.c_int), ("src_dst", _IP), ("src_vr", _UP), ("src_values", _DP), ("src_rows", C.c_long),
+                ("n_rec", C.c_int), ("rec_fmu", _IP), ("rec_vr", _UP), ("every", C.c_long), ("rec_out", _DP),
+                ("rec_rows", C.c_long)]
 
 
 class _Result(C.Structure):
-    _fields_ = [("status", C.c_int), ("fmu", C.c_int), ("step", C.c_long), ("call", C.c_int)]
+    _fields_ = [("kind", C.c_int), ("status", C.c_int), ("fmu", C.c_int), ("step", C.c_long), ("call", C.c_int),
+                ("item", C.c_int), ("where", C.c_int)]
+
+
+@dataclass
+class Failure:
+    """Why a chunk stopped: kind (STATUS, NON_FINITE, BAD_ARGUMENT), the FMU index, the communication point,
+    the FMI call, and where (connection/source/record index `item`, or the doStep of the FMU)."""
+    kind: int
+    fmu: int
+    step: int
+    call: str
+    where: str
+    item: int = -1
+    status: int = 0
 
 
 def available() -> bool:
@@ -41,9 +67,19 @@ def available() -> bool:
 def _library() -> C.CDLL:
     global _lib
     if _lib is None:
-        _lib = C.CDLL(str(LIBRARY))
-        _lib.cosim_run.restype = _Result
-        _lib.cosim_run.argtypes = [C.POINTER(_Loop), C.c_double, C.c_double, C.c_long, C.c_long, C.c_long]
+        lib = C.CDLL(str(LIBRARY))
+        version, loop_size, result_size = C.c_int(), C.c_size_t(), C.c_size_t()
+        lib.cosim_abi.restype = None
+        lib.cosim_abi.argtypes = [_IP, C.POINTER(C.c_size_t), C.POINTER(C.c_size_t)]
+        lib.cosim_abi(C.byref(version), C.byref(loop_size), C.byref(result_size))
+        ours = (ABI_VERSION, C.sizeof(_Loop), C.sizeof(_Result))
+        theirs = (version.value, loop_size.value, result_size.value)
+        if ours != theirs:
+            raise RuntimeError(f"{LIBRARY}: native loop ABI (version, loop size, result size) = {theirs}, the "
+                               f"harness expects {ours}: rebuild it with `make fmus`")
+        lib.cosim_run.restype = _Result
+        lib.cosim_run.argtypes = [C.POINTER(_Loop), C.c_double, C.c_double, C.c_long, C.c_long, C.c_long]
+        _lib = lib
     return _lib
 
 
@@ -61,6 +97,8 @@ class Loop:
 
     def __init__(self, w: "Wiring", sc: "Scenario", rec: np.ndarray):
         self.lib = _library()
+        if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.ndim != 2 or rec.shape[1] != len(w.rec):
+            raise ValueError("the record buffer must be a C-contiguous float64 array of rows x recorded variables")
         self.rec = rec
         fmus = [i.fmu for i in w.instances]
         keep = self._keep = {
@@ -78,16 +116,22 @@ class Loop:
             "rec_fmu": _array(C.c_int, [r[0] for r in w.rec]),
             "rec_vr": _array(C.c_uint, [r[1] for r in w.rec]),
         }
-        self.s = _Loop(n_fmus=len(fmus), jacobi=int(sc.coupling == "jacobi"), n_conn=len(w.conns),
-                       n_src=len(w.sources), n_rec=len(w.rec), every=sc.record_every,
-                       rec_out=rec.ctypes.data_as(_DP), **keep)
+        self.s = _Loop(abi_version=ABI_VERSION, struct_size=C.sizeof(_Loop), n_fmus=len(fmus),
+                       jacobi=int(sc.coupling == "jacobi"), n_conn=len(w.conns), n_src=len(w.sources),
+                       n_rec=len(w.rec), every=sc.record_every, rec_out=rec.ctypes.data_as(_DP),
+                       rec_rows=rec.shape[0], **keep)
 
     def run(self, t0: float, h: float, n_first: int, n_steps: int, src_values: np.ndarray,
-            final_row: int) -> tuple[int, int, str] | None:
-        """Advance a chunk; None on success, else (fmu index, step index, failing call)."""
+            final_row: int) -> Failure | None:
+        """Advance a chunk; None on success, else the Failure."""
         src = np.ascontiguousarray(src_values, dtype=np.float64)
         self.s.src_values = src.ctypes.data_as(_DP)
+        self.s.src_rows = src.shape[0] if src.ndim == 2 and src.shape[1] > 0 else 0
         r = self.lib.cosim_run(C.byref(self.s), t0, h, n_first, n_steps, final_row)
-        if r.status:
-            return r.fmu, r.step, _CALLS.get(r.call, "an FMI call")
-        return None
+        if r.kind == OK:
+            return None
+        if r.kind == BAD_ARGUMENT:
+            raise RuntimeError(f"native loop refused the chunk (points {n_first}..{n_first + n_steps}): array "
+                               "sizes do not match")
+        return Failure(r.kind, r.fmu, r.step, CALLS.get(r.call, "an FMI call"), WHERE.get(r.where, "?"), r.item,
+                       r.status)

@@ -1,19 +1,28 @@
-/* Native co-simulation stepping loop of the harness. Python (harness/native.py)
+/* Native co-simulation stepping loop of the harness. Python (harness/native/__init__.py)
  * fills a CosimLoop with the fmi2 function pointers of the FMUs that fmpy has
  * loaded, the connections, the source values of a chunk of steps and the
  * recording buffer; cosim_run() then advances the chunk without returning to
  * Python. Semantics are those of harness/master.py's Python loop (the
- * reference implementation, tested to give identical results). */
+ * reference implementation, tested to give identical results).
+ *
+ * Interface contract: the caller checks cosim_abi() (version and sizeof of both
+ * structs) before the first call; every array comes with its length and the loop
+ * never reads or writes past one (an out-of-range index is COSIM_BAD_ARGUMENT). */
+#include <math.h>
 #include <stddef.h>
 #include "fmi2FunctionTypes.h"
 
+#define COSIM_ABI_VERSION 2
+
 typedef struct {
+    int abi_version;                  /* COSIM_ABI_VERSION of the caller */
+    size_t struct_size;               /* sizeof(CosimLoop) of the caller */
     int n_fmus;
     fmi2Component *comp;
     fmi2DoStepTYPE **do_step;
     fmi2GetRealTYPE **get_real;
     fmi2SetRealTYPE **set_real;
-    const int *order;                 /* stepping order of the FMUs */
+    const int *order;                 /* stepping order of the FMUs (n_fmus entries) */
     int jacobi;                       /* 0: Gauss-Seidel, 1: Jacobi */
     int n_conn;                       /* connections src.output -> dst.input */
     const int *conn_src, *conn_dst;
@@ -21,32 +30,64 @@ typedef struct {
     int n_src;                        /* sources: values per communication point, row-major */
     const int *src_dst;
     const fmi2ValueReference *src_vr;
-    const double *src_values;         /* rows n_first .. n_first + n_steps */
+    const double *src_values;         /* src_rows rows of n_src values: points n_first .. */
+    long src_rows;
     int n_rec;                        /* recorded variables */
     const int *rec_fmu;
     const fmi2ValueReference *rec_vr;
     long every;                       /* record every k-th communication point */
-    double *rec_out;                  /* rows x n_rec, row = n / every */
+    double *rec_out;                  /* rec_rows rows of n_rec values, row = n / every */
+    long rec_rows;
 } CosimLoop;
 
-typedef struct { int status, fmu; long step; int call; } CosimResult;   /* call: 0 set, 1 get, 2 doStep */
+/* why cosim_run stopped */
+enum {
+    COSIM_OK = 0,
+    COSIM_STATUS = 1,         /* an FMI call returned fmi2Error or fmi2Fatal (status, call, fmu) */
+    COSIM_NON_FINITE = 2,     /* a value read from an FMU (connection or record) is NaN or infinite */
+    COSIM_BAD_ARGUMENT = 3    /* the chunk does not fit the arrays it was given */
+};
+enum { COSIM_CALL_SET = 0, COSIM_CALL_GET = 1, COSIM_CALL_DO_STEP = 2 };
 
-#define CHECK(expr, f, n, what)                                                    \
-    do {                                                                            \
-        fmi2Status s_ = (expr);                                                     \
-        if (s_ > fmi2Warning) { r.status = s_; r.fmu = (f); r.step = (n); r.call = (what); return r; } \
+typedef struct {
+    int kind;                 /* COSIM_* above */
+    int status;               /* fmi2Status of the failing call (COSIM_STATUS) */
+    int fmu;                  /* index of the FMU concerned, -1 if none */
+    long step;                /* communication point n of the failure */
+    int call;                 /* COSIM_CALL_* */
+    int item;                 /* connection (call set/get in a connection), source or record index */
+    int where;                /* 0 connection, 1 source, 2 record, 3 doStep */
+} CosimResult;
+
+__attribute__((visibility("default"))) void cosim_abi(int *version, size_t *loop_size, size_t *result_size)
+{
+    *version = COSIM_ABI_VERSION;
+    *loop_size = sizeof(CosimLoop);
+    *result_size = sizeof(CosimResult);
+}
+
+static CosimResult ok(void) { CosimResult r = { COSIM_OK, 0, -1, -1, -1, -1, -1 }; return r; }
+
+static CosimResult fail(int kind, int status, int fmu, long n, int call, int item, int where)
+{
+    CosimResult r = { kind, status, fmu, n, call, item, where };
+    return r;
+}
+
+#define CALL(expr, f, n, call, item, where)                                                  \
+    do {                                                                                     \
+        fmi2Status s_ = (expr);                                                              \
+        if (s_ > fmi2Warning) return fail(COSIM_STATUS, (int)s_, (f), (n), (call), (item), (where)); \
     } while (0)
-
-static CosimResult ok(void) { CosimResult r = { 0, -1, -1, -1 }; return r; }
 
 static CosimResult copy_connection(const CosimLoop *L, int k, long n)
 {
-    CosimResult r = ok();
     double v;
     const int s = L->conn_src[k], d = L->conn_dst[k];
-    CHECK(L->get_real[s](L->comp[s], &L->conn_src_vr[k], 1, &v), s, n, 1);
-    CHECK(L->set_real[d](L->comp[d], &L->conn_dst_vr[k], 1, &v), d, n, 0);
-    return r;
+    CALL(L->get_real[s](L->comp[s], &L->conn_src_vr[k], 1, &v), s, n, COSIM_CALL_GET, k, 0);
+    if (!isfinite(v)) return fail(COSIM_NON_FINITE, 0, s, n, COSIM_CALL_GET, k, 0);
+    CALL(L->set_real[d](L->comp[d], &L->conn_dst_vr[k], 1, &v), d, n, COSIM_CALL_SET, k, 0);
+    return ok();
 }
 
 /* communication point n: sources, all connections, recording into `row` (or none if row < 0) */
@@ -55,18 +96,44 @@ static CosimResult sample(const CosimLoop *L, long n, long i, long row)
     CosimResult r = ok();
     for (int k = 0; k < L->n_src; k++) {
         const int d = L->src_dst[k];
-        CHECK(L->set_real[d](L->comp[d], &L->src_vr[k], 1, &L->src_values[i * L->n_src + k]), d, n, 0);
+        CALL(L->set_real[d](L->comp[d], &L->src_vr[k], 1, &L->src_values[i * L->n_src + k]), d, n,
+             COSIM_CALL_SET, k, 1);
     }
     for (int k = 0; k < L->n_conn; k++) {
         r = copy_connection(L, k, n);
-        if (r.status) return r;
+        if (r.kind) return r;
     }
     if (row >= 0)
         for (int k = 0; k < L->n_rec; k++) {
             const int f = L->rec_fmu[k];
-            CHECK(L->get_real[f](L->comp[f], &L->rec_vr[k], 1, &L->rec_out[row * L->n_rec + k]), f, n, 1);
+            double *out = &L->rec_out[row * L->n_rec + k];
+            CALL(L->get_real[f](L->comp[f], &L->rec_vr[k], 1, out), f, n, COSIM_CALL_GET, k, 2);
+            if (!isfinite(*out)) return fail(COSIM_NON_FINITE, 0, f, n, COSIM_CALL_GET, k, 2);
         }
     return r;
+}
+
+static int indices_ok(const int *idx, int count, int limit)
+{
+    for (int k = 0; k < count; k++)
+        if (idx[k] < 0 || idx[k] >= limit) return 0;
+    return 1;
+}
+
+/* Does the chunk fit the arrays? Rows written: n / every for the points n_first .. n_first + n_steps - 1,
+ * plus final_row; source rows read: 0 .. n_steps (the last only with final_row >= 0). */
+static int fits(const CosimLoop *L, long n_first, long n_steps, long final_row)
+{
+    if (L->abi_version != COSIM_ABI_VERSION || L->struct_size != sizeof(CosimLoop)) return 0;
+    if (L->n_fmus < 1 || L->every < 1 || n_first < 0 || n_steps < 0) return 0;
+    if (!indices_ok(L->order, L->n_fmus, L->n_fmus) || !indices_ok(L->conn_src, L->n_conn, L->n_fmus) ||
+        !indices_ok(L->conn_dst, L->n_conn, L->n_fmus) || !indices_ok(L->src_dst, L->n_src, L->n_fmus) ||
+        !indices_ok(L->rec_fmu, L->n_rec, L->n_fmus))
+        return 0;
+    if (L->n_src > 0 && n_steps + (final_row >= 0 ? 1 : 0) > L->src_rows) return 0;
+    if (L->n_rec > 0 && n_steps > 0 && (n_first + n_steps - 1) / L->every >= L->rec_rows) return 0;
+    if (L->n_rec > 0 && final_row >= L->rec_rows) return 0;
+    return 1;
 }
 
 /* Advance n_steps communication steps from point n_first (t = t0 + n H);
@@ -75,20 +142,21 @@ __attribute__((visibility("default")))
 CosimResult cosim_run(const CosimLoop *L, double t0, double h, long n_first, long n_steps, long final_row)
 {
     CosimResult r = ok();
+    if (!L || !fits(L, n_first, n_steps, final_row)) return fail(COSIM_BAD_ARGUMENT, 0, -1, n_first, -1, -1, -1);
     for (long i = 0; i < n_steps; i++) {
         const long n = n_first + i;
         const double t = t0 + (double)n * h;
         r = sample(L, n, i, n % L->every == 0 ? n / L->every : -1);
-        if (r.status) return r;
+        if (r.kind) return r;
         for (int j = 0; j < L->n_fmus; j++) {
             const int f = L->order[j];
             if (!L->jacobi && j > 0)                    /* Gauss-Seidel: refresh inputs of f first */
                 for (int k = 0; k < L->n_conn; k++)
                     if (L->conn_dst[k] == f) {
                         r = copy_connection(L, k, n);
-                        if (r.status) return r;
+                        if (r.kind) return r;
                     }
-            CHECK(L->do_step[f](L->comp[f], t, h, fmi2True), f, n, 2);
+            CALL(L->do_step[f](L->comp[f], t, h, fmi2True), f, n, COSIM_CALL_DO_STEP, -1, 3);
         }
     }
     if (final_row >= 0) r = sample(L, n_first + n_steps, n_steps, final_row);
