@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from fmpy.util import read_csv
 
 from fmuutil import FMU_DIR, ROOT
@@ -34,6 +35,7 @@ def _leftovers(parent: Path, keep: set[str]) -> list[str]:
     return sorted(p.name for p in parent.iterdir() if p.name not in keep)
 
 
+@pytest.mark.slow
 def test_same_out_twice_is_refused_and_force_replaces_the_whole_folder(tmp_path):
     out = tmp_path / "out"
     paper = write(tmp_path, PAPER, "paper.toml")
@@ -88,6 +90,7 @@ def _wait_for(path: Path, proc: subprocess.Popen, timeout: float = 60) -> None:
         time.sleep(0.05)
 
 
+@pytest.mark.slow
 def test_second_run_into_the_same_folder_is_refused_and_ctrl_c_leaves_nothing(tmp_path):
     tmp = tmp_path / "tmp"
     tmp.mkdir()

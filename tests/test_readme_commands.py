@@ -68,7 +68,8 @@ def test_the_readme_documents_harness_commands():
     assert any(name == "README.md" for name, _ in DOCUMENTED)
 
 
-@pytest.mark.parametrize("doc, line", [pytest.param(d, c, marks=[pytest.mark.dask] if " sweep " in c else [])
+@pytest.mark.parametrize("doc, line", [pytest.param(d, c, marks=[pytest.mark.slow] + ([pytest.mark.dask] if " sweep " in c
+                                                                                   else []))
                                        for d, c in DOCUMENTED], ids=[f"{d}: {c}" for d, c in DOCUMENTED])
 def test_documented_command_runs(tmp_path, doc, line):
     argv = as_test(line, tmp_path)
