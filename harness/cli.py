@@ -104,23 +104,40 @@ def cmd_compare(a: argparse.Namespace) -> None:
     _run_into(a.out, _scenarios(a.scenarios, _overrides(a)), a, subdirs=True)
 
 
-def cmd_check(a: argparse.Namespace) -> None:
-    """Validate scenario files (schema, names, FMUs, variables, types, recording size) without running."""
+def _check_one(path: str, overrides: list[str]) -> int:
+    """Validate one scenario file completely (no run); returns its number of runs."""
     from .limits import check_record_size
+    raw = load_raw(Path(path))
+    scs = load(path, overrides)
+    if "sweep" in raw:
+        from .sweep.definition import parse
+        parse(raw["sweep"], path)
+    pool = Pool()
+    try:
+        for sc in scs:
+            w = resolve(sc, pool)
+            check_record_size(sc, len(w.rec))
+    finally:
+        pool.close()
+    return len(scs)
+
+
+def cmd_check(a: argparse.Namespace) -> None:
+    """Validate scenario files (schema, names, FMUs, variables, types, recording size) without running; every
+    file is checked, each problem is one line."""
+    failed = 0
     for f in a.scenarios:
-        raw = load_raw(Path(f))
-        scs = load(f, _overrides(a))
-        if "sweep" in raw:
-            from .sweep.definition import parse
-            parse(raw["sweep"], f)
-        pool = Pool()
         try:
-            for sc in scs:
-                w = resolve(sc, pool)
-                check_record_size(sc, len(w.rec))
-        finally:
-            pool.close()
-        print(f"{f}: ok ({len(scs)} run{'s' if len(scs) != 1 else ''})")
+            n = _check_one(f, _overrides(a))
+        except HarnessError as e:
+            if len(a.scenarios) == 1:
+                raise
+            print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
+            failed += 1
+            continue
+        print(f"{f}: ok ({n} run{'s' if n != 1 else ''})")
+    if failed:
+        raise ScenarioError(f"{failed} of {len(a.scenarios)} scenario files failed the check")
 
 
 def cmd_info(a: argparse.Namespace) -> None:

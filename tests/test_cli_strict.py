@@ -175,3 +175,14 @@ def test_export_names_are_checked_before_they_reach_a_file(tmp_path):
             f"harness: error: --name '../x' is not valid (letters, digits, '_', '.', '-', starting with a letter "
             "or '_', no '..', at most 64 characters)"], p.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_check_reports_every_bad_file(tmp_path):
+    good = write(tmp_path, SHORT, "good.toml")
+    typo = write(tmp_path, SHORT.replace("[record]", "[recrod]"), "typo.toml")
+    p = cli("check", str(typo), str(good))
+    assert p.returncode == 2
+    assert p.stdout.strip().splitlines() == [f"{good}: ok (1 run)"]
+    assert p.stderr.strip().splitlines() == [
+        f"harness: error: {typo}: unknown top-level key 'recrod' (did you mean 'record'?)",
+        "harness: error: 1 of 2 scenario files failed the check"]
