@@ -96,11 +96,13 @@ def _run_into(out: str, scs: list[Scenario], a: argparse.Namespace, subdirs: boo
 
 
 def cmd_run(a: argparse.Namespace) -> None:
+    """harness run: one scenario file (all its variants) into --out."""
     scs = load(a.scenario, _overrides(a))
     _run_into(a.out, scs, a, subdirs=len(scs) > 1)
 
 
 def cmd_compare(a: argparse.Namespace) -> None:
+    """harness compare: several scenario files, one folder per run plus the comparison."""
     _run_into(a.out, _scenarios(a.scenarios, _overrides(a)), a, subdirs=True)
 
 
@@ -141,6 +143,7 @@ def cmd_check(a: argparse.Namespace) -> None:
 
 
 def cmd_info(a: argparse.Namespace) -> None:
+    """harness info: the variables of an FMU, read from the archive."""
     md = read_description(Path(a.fmu))                   # from the archive: nothing is extracted
     print(f"{md.modelName} (FMI {md.fmiVersion}): {md.description or ''}")
     if md.defaultExperiment:
@@ -162,18 +165,21 @@ def _one(a: argparse.Namespace, what: str) -> Scenario:
 
 
 def cmd_ssp(a: argparse.Namespace) -> None:
+    """harness ssp: the scenario as an SSP 1.0 package."""
     from .export.ssp import export
     sc = _one(a, "an SSP")
     print(export(sc, Path(a.out), a.name or sc.name, a.expose))
 
 
 def cmd_container(a: argparse.Namespace) -> None:
+    """harness container: the scenario's closed loop as one FMU."""
     from .export.container import build
     sc = _one(a, "a container")
     print(build(sc, Path(a.out), a.name or sc.name))
 
 
 def cmd_sweep(a: argparse.Namespace) -> None:
+    """harness sweep: the scenario's [sweep] on Dask (resumable folder)."""
     from .sweep.run import run_sweep
     s = run_sweep(a.scenario, a.out, scheduler=a.scheduler, workers=a.workers, overrides=a.set,
                   stop_after=a.stop_after, quiet=a.quiet)

@@ -23,10 +23,13 @@ INSTANCE_RULE = "letters, digits, '_', '-', starting with a letter or '_', at mo
 
 
 @lru_cache(maxsize=1)
+def _schema_text() -> str:
+    return resources.files("harness.scenario").joinpath("scenario.schema.json").read_text(encoding="utf-8")
+
+
 def schema() -> dict[str, Any]:
-    """The scenario JSON Schema shipped with the package."""
-    text = resources.files("harness.scenario").joinpath("scenario.schema.json").read_text(encoding="utf-8")
-    return json.loads(text)
+    """The scenario JSON Schema shipped with the package (a fresh copy)."""
+    return json.loads(_schema_text())
 
 
 @lru_cache(maxsize=1)
@@ -36,11 +39,11 @@ def _validator() -> jsonschema.Draft202012Validator:
 
 def experiment_keys() -> list[str]:
     """The keys of an [experiment] table (the keys `--set experiment.KEY=VALUE` accepts)."""
-    return list(schema()["$defs"]["experiment"]["properties"])
+    return list(_definition("experiment")["properties"])
 
 
 def _definition(name: str) -> dict[str, Any]:
-    return schema()["$defs"][name]
+    return _validator().schema["$defs"][name]
 
 
 def valid_name(value: object) -> bool:
