@@ -125,11 +125,11 @@ test: fmus $(FUZZERS)
 	$(PY) -m pytest -q tests
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
-$(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/ssp.py $(FMUS)
+$(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/export/ssp.py $(FMUS)
 	$(PY) -m harness ssp scenarios/paper_step.toml --out $@ --name GlueDosingClosedLoop --expose plant.y
 
 container: $(BUILD)/container/GlueDosingClosedLoop.fmu
-$(BUILD)/container/GlueDosingClosedLoop.fmu: scenarios/closed_loop_container.toml harness/container.py $(FMUS)
+$(BUILD)/container/GlueDosingClosedLoop.fmu: scenarios/closed_loop_container.toml harness/export/container.py $(FMUS)
 	$(PY) -m harness container scenarios/closed_loop_container.toml --out $@ --name GlueDosingClosedLoop
 
 bench: fmus
