@@ -47,7 +47,7 @@ venv: $(STAMP)
 $(STAMP): constraints.txt pyproject.toml
 	@echo "setting up $(VENV): the pinned packages of constraints.txt and this project (editable) ..."
 	$(PYTHON) -m venv $(VENV)
-	PIP_CONSTRAINT=constraints.txt $(VENV)/bin/pip install --disable-pip-version-check -q -e ".[sweep,interop,dev]"
+	PIP_CONSTRAINT=constraints.txt $(VENV)/bin/pip install --disable-pip-version-check -q -e ".[build,sweep,interop,dev]"
 	touch $@
 
 fmus: $(FMUS) $(BUILD)/harness/libcosimloop.so $(BUILD)/models.txt
@@ -64,6 +64,36 @@ $(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -shared -I$(FMI_INC) -o $@ $<
 
+# ---- Platform binaries ----------------------------------------------------------------------------------
+# Every FMU carries one binary per FMI 2.0 desktop platform, all cross-compiled from the same sources by the
+# pinned zig C compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3.
+# linux64 links against glibc 2.17 symbols (loads on RHEL 7/8 and newer). Output: build/<model>/<platform>/.
+PLATFORMS ?= linux64 win64 darwin64 win32
+ZIG_CC    := $(PY) -m ziglang cc
+TARGET_linux64  := x86_64-linux-gnu.2.17
+TARGET_win64    := x86_64-windows-gnu
+TARGET_win32    := x86-windows-gnu
+TARGET_darwin64 := x86_64-macos
+EXT_linux64 := so
+EXT_win64   := dll
+EXT_win32   := dll
+EXT_darwin64 := dylib
+PLATFORM_FLAGS_linux64 := -fPIC
+PLATFORM_LIBS_linux64  := -lm
+PLATFORM_CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden
+platform_binary  = $(BUILD)/$(1)/$(2)/$(1).$(EXT_$(2))
+platform_binaries = $(foreach p,$(PLATFORMS),$(call platform_binary,$(1),$(p)))
+
+# $(1) = model identifier, $(2) = platform
+define PLATFORM_RULES
+$(call platform_binary,$(1),$(2)): $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+	@mkdir -p $$(@D)
+	$(ZIG_CC) -target $(TARGET_$(2)) $(PLATFORM_CFLAGS) $(PLATFORM_FLAGS_$(2)) -shared -I$$(FMI_INC) \
+	  -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(LAYER_C) $$(SRC_$(1)) $(PLATFORM_LIBS_$(2))
+endef
+$(foreach m,$(MODELS),$(foreach p,$(PLATFORMS),$(eval $(call PLATFORM_RULES,$(m),$(p)))))
+# ---------------------------------------------------------------------------------------------------------
+
 # $(1) = model identifier
 define FMU_RULES
 $(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$(SRC_$(1)) $$(HDR_$(1)) $(LAYER_H) $(STAMP)
@@ -71,19 +101,18 @@ $(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$(SRC_$(1)) 
 	$(CC) -std=c99 -Wall -Wextra -Werror -Ifmu-src/fmi $$(INC_$(1)) \
 	  -o $$@ fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c -lm
 
+# the C files the FMU's sources/ holds become its <SourceFiles> (gen_md's arguments)
 $(BUILD)/$(1)/modelDescription.xml: $(BUILD)/$(1)/gen_md
-	$$< > $$@.tmp && mv $$@.tmp $$@
+	$$< $(LAYER_C) $$(SRC_$(1)) > $$@.tmp && mv $$@.tmp $$@
 
-$(BUILD)/$(1)/$(1).so: $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+$(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $$(call platform_binaries,$(1)) fmu-src/package.py
 	@mkdir -p $$(@D)
-	$(CC) $(CFLAGS) -shared -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(LAYER_C) $$(SRC_$(1)) -lm
-
-$(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so fmu-src/package.py
-	@mkdir -p $$(@D)
-	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so $$(FMI_INC) $$@ \
-	  $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1))
+	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $$(FMI_INC) $$@ \
+	  $(foreach p,$(PLATFORMS),--binary $(p)=$(call platform_binary,$(1),$(p))) \
+	  --sources $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1))
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
+
 
 # the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind
 SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
@@ -120,11 +149,11 @@ test: fmus $(FUZZERS)
 	$(PY) -m pytest -q tests
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
-$(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/ssp.py $(FMUS)
+$(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/export/ssp.py $(FMUS)
 	$(PY) -m harness ssp scenarios/paper_step.toml --out $@ --name GlueDosingClosedLoop --expose plant.y
 
 container: $(BUILD)/container/GlueDosingClosedLoop.fmu
-$(BUILD)/container/GlueDosingClosedLoop.fmu: scenarios/closed_loop_container.toml harness/container.py $(FMUS)
+$(BUILD)/container/GlueDosingClosedLoop.fmu: scenarios/closed_loop_container.toml harness/export/container.py $(FMUS)
 	$(PY) -m harness container scenarios/closed_loop_container.toml --out $@ --name GlueDosingClosedLoop
 
 bench: fmus

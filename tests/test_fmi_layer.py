@@ -37,7 +37,7 @@ def test_archive_layout_and_model_description(model):
 
 @pytest.mark.parametrize("model", MODELS)
 def test_only_fmi2_symbols_are_exported(model):
-    so = fmu_path(model).parents[1] / model / f"{model}.so"
+    so = fmu_path(model).parents[1] / model / "linux64" / f"{model}.so"
     out = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True)
     symbols = [line.split()[-1] for line in out.stdout.splitlines() if line.strip()]
     assert symbols and all(s.startswith("fmi2") for s in symbols), symbols

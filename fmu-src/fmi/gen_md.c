@@ -109,8 +109,26 @@ static void number_attr(const char *attr, double x)
     printf(" %s=\"%s\"", attr, buf);
 }
 
-int main(void)
+/* Build configuration of the source FMU (FMI 2.0 section 2.2, "sources"): the C files in sources/ that
+ * an importer compiles into one binary (headers are found in sources/ itself). Given as the arguments
+ * of gen_md by the build, which knows the model's sources; printed as file names only. */
+static void source_files(int n, char **paths)
 {
+    if (n == 0) return;
+    printf("    <SourceFiles>\n");
+    for (int i = 0; i < n; i++) {
+        const char *base = strrchr(paths[i], '/');
+        printf("      <File name=\"");
+        xml_text(base ? base + 1 : paths[i]);
+        printf("\"/>\n");
+    }
+    printf("    </SourceFiles>\n");
+}
+
+int main(int argc, char **argv)
+{
+    int nsources = argc - 1;
+    char **sources = argv + 1;
     char guid[FMU_GUID_LEN];
     fmu_guid(guid);
 
@@ -121,12 +139,16 @@ int main(void)
     printf("\"\n  generationTool=\"glue-dosing fmu-src/fmi/gen_md\" version=\"%s\"\n", FMU_VERSION);
     printf("  variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n");
     printf("  <ModelExchange modelIdentifier=\"%s\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n"
-           "    providesDirectionalDerivative=\"false\" completedIntegratorStepNotNeeded=\"true\"/>\n",
+           "    providesDirectionalDerivative=\"false\" completedIntegratorStepNotNeeded=\"true\">\n",
            MODEL_IDENTIFIER);
+    source_files(nsources, sources);
+    printf("  </ModelExchange>\n");
     printf("  <CoSimulation modelIdentifier=\"%s\" canHandleVariableCommunicationStepSize=\"true\"\n"
            "    canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canGetAndSetFMUstate=\"true\"\n"
-           "    canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n",
+           "    canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\">\n",
            MODEL_IDENTIFIER);
+    source_files(nsources, sources);
+    printf("  </CoSimulation>\n");
 
     /* units actually used, in table order */
     printf("  <UnitDefinitions>\n");

@@ -1,100 +1,133 @@
-"""Export a scenario as an SSP 1.0 package (SystemStructure.ssd + FMUs + a parameter set .ssv).
+"""Export a scenario as an SSP 1.0 package (SystemStructure.ssd + FMUs + one parameter set per component).
 
-The FMUs go to resources/, the connections become SSD connections, parameters and constant sources become
-the parameter set resources/<name>.ssv (bound to the system, names 'instance.variable'). Non-constant
-sources cannot be expressed in SSP 1.0 and are refused.
+The FMUs go to resources/, the connections become SSD connections. Each component's parameters and constant
+sources become its own parameter set resources/<instance>.ssv (unqualified variable names), bound inside its
+<ssd:Component> after <ssd:Connectors> (the schema's order): that is where libcosim and ECOS read bindings.
+Every set carries the same name (the scenario's), so a tool that selects a parameter set by name finds it in
+every component. Bound variables of causality parameter are declared as connectors of kind "parameter"; bound
+inputs that nothing drives stay undeclared (fmpy.ssp drives every declared input from its connector, which
+starts at 0). Non-constant sources cannot be expressed in SSP 1.0 and are refused.
+
+All XML is written with xml.etree.ElementTree (names are escaped by the library).
 """
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
+from ..errors import ScenarioError
 from ..files import write_atomic
 from ..fmu import Unpacked
-from ..errors import ScenarioError
 from ..scenario import Scenario, split_name
 
-NS = ('xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
-      'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
-      'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"')
-TYPES = {"Real": "ssc:Real", "Integer": "ssc:Integer", "Boolean": "ssc:Boolean"}
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+for _prefix, _uri in (("ssc", SSC), ("ssd", SSD), ("ssv", SSV)):
+    ET.register_namespace(_prefix, _uri)
+
+CONNECTOR_KIND = {"input": "input", "output": "output", "parameter": "parameter"}
 
 
-def _value(vtype: str, value) -> str:
-    if vtype == "Boolean":
-        return f'<ssv:Boolean value="{"true" if value else "false"}"/>'
-    if vtype == "Integer":
-        return f'<ssv:Integer value="{int(value)}"/>'
-    return f'<ssv:Real value="{float(value)!r}"/>'
+def _q(ns: str, tag: str) -> str:
+    return f"{{{ns}}}{tag}"
 
 
-def parameter_set(sc: Scenario, models: dict[str, Unpacked], name: str) -> str:
-    """The .ssv text: the scenario's parameters and constant sources as start values."""
-    rows = []
+def _xml(root: ET.Element) -> bytes:
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def bindings(sc: Scenario, models: dict[str, Unpacked]) -> dict[str, list[tuple[str, str, object]]]:
+    """Per instance: (variable, type, value) of the scenario's parameters and constant sources."""
+    rows: dict[str, list[tuple[str, str, object]]] = {inst: [] for inst in sc.fmus}
     for inst, spec in sc.fmus.items():
         for p, value in spec.parameters.items():
-            rows.append((f"{inst}.{p}", models[inst].variable(p, f"{sc.name} [fmus.{inst}]").type, value))
+            rows[inst].append((p, models[inst].variable(p, f"{sc.name} [fmus.{inst}]").type, value))
     for dst, src in sc.sources.items():
         if src["type"] != "constant":
             raise ScenarioError(f"{sc.name}: source for '{dst}' is {src['type']}; SSP 1.0 can only carry constants")
         inst, var = split_name(dst, f"{sc.name} [sources]")
-        rows.append((dst, models[inst].variable(var, f"{sc.name} [sources]").type, src["value"]))
-    params = "\n".join(f'    <ssv:Parameter name={quoteattr(n)}>{_value(t, v)}</ssv:Parameter>' for n, t, v in rows)
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<ssv:ParameterSet {NS} version="1.0" name={quoteattr(name)}>\n'
-            f'  <ssv:Parameters>\n{params}\n  </ssv:Parameters>\n</ssv:ParameterSet>\n')
+        rows[inst].append((var, models[inst].variable(var, f"{sc.name} [sources]").type, src["value"]))
+    return rows
 
 
-def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str, ssv: str, extra: list[str]) -> str:
-    """The SystemStructure.ssd text; `extra` lists further 'instance.output' connectors to expose."""
+def parameter_set(name: str, rows: list[tuple[str, str, object]]) -> bytes:
+    """The .ssv document of one component: a ParameterSet `name` with unqualified parameter names."""
+    root = ET.Element(_q(SSV, "ParameterSet"), {"version": "1.0", "name": name})
+    params = ET.SubElement(root, _q(SSV, "Parameters"))
+    for var, vtype, value in rows:
+        p = ET.SubElement(params, _q(SSV, "Parameter"), {"name": var})
+        if vtype == "Boolean":
+            text = "true" if value else "false"
+        elif vtype == "Integer":
+            text = str(int(value))
+        else:
+            text = repr(float(value))
+        ET.SubElement(p, _q(SSV, vtype), {"value": text})
+    return _xml(root)
+
+
+def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
+                     rows: dict[str, list[tuple[str, str, object]]], extra: list[str]) -> bytes:
+    """The SystemStructure.ssd document; `extra` lists further 'instance.output' connectors to expose."""
     used: dict[str, dict[str, str]] = {inst: {} for inst in sc.fmus}
-    for c in sc.connections:
-        for q in (c.src, c.dst):
-            inst, var = split_name(q, sc.name)
-            used[inst][var] = models[inst].variable(var, sc.name).causality
-    for q in extra:
+    for q in [c.src for c in sc.connections] + [c.dst for c in sc.connections] + list(extra):
         inst, var = split_name(q, sc.name)
         used[inst][var] = models[inst].variable(var, sc.name).causality
-    comps = []
+    for inst, values in rows.items():
+        for var, _type, _value in values:
+            if models[inst].variables[var].causality == "parameter":
+                used[inst][var] = "parameter"
+    root = ET.Element(_q(SSD, "SystemStructureDescription"), {"version": "1.0", "name": system})
+    sysel = ET.SubElement(root, _q(SSD, "System"), {"name": system})
+    elements = ET.SubElement(sysel, _q(SSD, "Elements"))
     for inst, spec in sc.fmus.items():
-        conns = "\n".join(
-            f'          <ssd:Connector name={quoteattr(v)} kind="{kind}">'
-            f'<{TYPES[models[inst].variables[v].type]}/></ssd:Connector>'
-            for v, kind in used[inst].items())
-        comps.append(f'      <ssd:Component name={quoteattr(inst)} type="application/x-fmu-sharedlibrary" '
-                     f'source="resources/{spec.path.name}">\n        <ssd:Connectors>\n{conns}\n'
-                     f'        </ssd:Connectors>\n      </ssd:Component>')
-    links = "\n".join(
-        '      <ssd:Connection startElement={} startConnector={} endElement={} endConnector={}/>'.format(
-            *map(quoteattr, (*split_name(c.src, sc.name), *split_name(c.dst, sc.name)))) for c in sc.connections)
-    return (f'<?xml version="1.0" encoding="UTF-8"?>\n<ssd:SystemStructureDescription {NS} version="1.0" '
-            f'name={quoteattr(system)}>\n  <ssd:System name={quoteattr(system)}>\n'
-            f'    <ssd:ParameterBindings>\n      <ssd:ParameterBinding source="resources/{ssv}"/>\n'
-            f'    </ssd:ParameterBindings>\n    <ssd:Elements>\n' + "\n".join(comps) +
-            '\n    </ssd:Elements>\n' +
-            (f'    <ssd:Connections>\n{links}\n    </ssd:Connections>\n' if links else '') + '  </ssd:System>\n' +
-            f'  <ssd:DefaultExperiment startTime="{sc.start_time!r}" stopTime="{sc.stop_time!r}"/>\n'
-            '</ssd:SystemStructureDescription>\n')
+        comp = ET.SubElement(elements, _q(SSD, "Component"), {
+            "name": inst, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{spec.path.name}"})
+        if used[inst]:
+            conns = ET.SubElement(comp, _q(SSD, "Connectors"))
+            for var, causality in used[inst].items():
+                kind = CONNECTOR_KIND.get(causality)
+                if kind is None:
+                    raise ScenarioError(f"{sc.name}: {inst}.{var} has causality {causality}; "
+                                        "an SSP connector must be an input, output or parameter")
+                c = ET.SubElement(conns, _q(SSD, "Connector"), {"name": var, "kind": kind})
+                ET.SubElement(c, _q(SSC, models[inst].variables[var].type))
+        if rows[inst]:
+            pbs = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
+            ET.SubElement(pbs, _q(SSD, "ParameterBinding"), {"source": f"resources/{inst}.ssv"})
+    if sc.connections:
+        links = ET.SubElement(sysel, _q(SSD, "Connections"))
+        for c in sc.connections:
+            (si, sv), (di, dv) = split_name(c.src, sc.name), split_name(c.dst, sc.name)
+            ET.SubElement(links, _q(SSD, "Connection"), {
+                "startElement": si, "startConnector": sv, "endElement": di, "endConnector": dv})
+    ET.SubElement(root, _q(SSD, "DefaultExperiment"),
+                  {"startTime": repr(float(sc.start_time)), "stopTime": repr(float(sc.stop_time))})
+    return _xml(root)
 
 
 def export(sc: Scenario, out: Path, system: str, extra: list[str] | None = None) -> Path:
     """Write the .ssp archive `out` (temporary name, then rename)."""
     models = {inst: Unpacked(spec.path) for inst, spec in sc.fmus.items()}
     try:
-        names = [spec.path.name for spec in sc.fmus.values()]
-        ssv = f"{sc.name}.ssv"
-        ssd = system_structure(sc, models, system, ssv, extra or [])
-        values = parameter_set(sc, models, sc.name)
+        rows = bindings(sc, models)
+        ssd = system_structure(sc, models, system, rows, extra or [])
+        sets = {inst: parameter_set(sc.name, r) for inst, r in rows.items() if r}
     finally:
         for m in models.values():
             m.cleanup()
+
     def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", ssd)
-            z.writestr(f"resources/{ssv}", values)
-            for spec, name in zip(sc.fmus.values(), names):
-                if f"resources/{name}" not in z.namelist():      # two instances may share one FMU
-                    z.write(spec.path, f"resources/{name}")
+            for inst, data in sets.items():
+                z.writestr(f"resources/{inst}.ssv", data)
+            for spec in sc.fmus.values():
+                if f"resources/{spec.path.name}" not in z.namelist():      # two instances may share one FMU
+                    z.write(spec.path, f"resources/{spec.path.name}")
     out.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(out, write)
     return out
