@@ -1,17 +1,15 @@
-"""Run a scenario's FMUs in other FMI importers: libcosim (libcosimpy) and fmpy.ssp.
+"""Run a scenario's FMUs in other FMI/SSP importers: libcosim (libcosimpy), ECOS (ecospy) and fmpy.ssp.
 
-Both couple like the harness's Jacobi order (every connection carries the value of the previous
-communication point), with two differences documented in README.md: fmpy.ssp starts every connector at 0
+All three couple like the harness's Jacobi order (every connection carries the value of the previous
+communication point), with differences documented in README.md: fmpy.ssp starts every connector at 0
 and applies the connections only after the first step (the first step of a connected input sees 0, not the
 output at t0), and it accumulates time (t += h) and labels each row with the start of the step whose end
-values it holds.
+values it holds; ECOS accumulates time too (so it is compared where it stops) and applies a package's
+parameter sets only when one is named at initialization.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -76,15 +74,69 @@ def run_libcosim(sc: Scenario, record: list[str]) -> tuple[np.ndarray, dict[str,
     return times, out, wall
 
 
+def package_parameters(ssp: Path):
+    """Every component's parameter set of the .ssp package as one fmpy ParameterSet with qualified names
+    ('instance.variable', what fmpy.ssp expects), read from the bindings of the package's SSD."""
+    from fmpy.ssp.ssd import ParameterSet, read_ssd, read_ssv
+    ssd = read_ssd(str(ssp))
+    merged = ParameterSet(name=None, parameters=[])
+    for comp in ssd.system.elements:
+        for binding in comp.parameterBindings:
+            for ps in binding.parameterValues:
+                merged.name = ps.name
+                for p in ps.parameters:
+                    p.name = f"{comp.name}.{p.name}"
+                    merged.parameters.append(p)
+    return merged
+
+
 def run_fmpy_ssp(ssp: Path, sc: Scenario) -> np.ndarray:
-    """fmpy.ssp.simulate_ssp with the package's parameter set passed explicitly (fmpy does not apply
+    """fmpy.ssp.simulate_ssp with the package's parameter sets passed explicitly (fmpy does not apply
     the SSD's parameter bindings itself)."""
     from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssv
-    with tempfile.TemporaryDirectory() as d:
-        with zipfile.ZipFile(ssp) as z:
-            z.extractall(d)
-            ssv = next(n for n in z.namelist() if n.endswith(".ssv"))
-        params = read_ssv(os.path.join(d, ssv))
     return simulate_ssp(str(ssp), start_time=sc.start_time, stop_time=sc.stop_time, step_size=sc.step,
-                        parameter_set=params)
+                        parameter_set=package_parameters(ssp))
+
+
+def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> tuple[np.ndarray, dict]:
+    """Load the .ssp file itself in libcosim (from_ssp_file: it applies the components' parameter bindings)
+    and simulate to `stop`; returns (times, {'instance.variable': samples at every step})."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    n = int(round(stop / step))
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
+    obs = CosimObserver.create_time_series(buffer_size=n + 10)
+    ex.add_observer(obs)
+    refs = []
+    for q in record:
+        inst, var = q.split(".", 1)
+        index = ex.slave_index_from_instance_name(inst)
+        vr = next(v.reference for v in ex.slave_variables(index) if v.name.decode() == var)
+        refs.append((q, index, vr))
+        obs.start_time_series(index, vr, CosimVariableType.REAL)
+    if not ex.simulate_until(target_time=int(round(stop * 1e9))):
+        raise RuntimeError(f"libcosim failed to simulate {ssp}")
+    out, times = {}, np.array([])
+    for q, index, vr in refs:
+        t_ns, _steps, values = obs.time_series_real_samples(index, vr, from_step=0, sample_count=n + 1)
+        out[q] = np.array(values)
+        times = np.array(t_ns) * 1e-9
+    return times, out
+
+
+def run_ecos_ssp(ssp: Path, step: float, n_steps: int, record: list[str],
+                 parameter_set: str) -> tuple[float, dict[str, float]]:
+    """Load the .ssp file itself in ECOS (ecospy), initialize with the named parameter set and take
+    `n_steps` steps; returns (ECOS's own time where it stopped, {'instance.variable': value there})."""
+    from ecospy import EcosLib, EcosSimulation
+    EcosLib.set_log_level("err")
+    with EcosSimulation(step_size=step, ssp_path=str(ssp)) as sim:
+        if not sim.init(parameter_set=parameter_set):
+            raise RuntimeError(f"ECOS cannot initialize {ssp}: {EcosLib.get_last_error()}")
+        sim.step(n_steps)
+        result = sim.get_time(), {q: sim.get_real(q.replace(".", "::", 1)) for q in record}
+        sim.terminate()
+    return result

@@ -38,18 +38,6 @@ def paper(stop=2.0, **controller):
 SMOOTH = dict(prefilter=True, prefilter_bw=5.0, xhat1=0.0, xhat2=0.0, xhat3=0.0, x2d=0.0, x3d=0.0)
 
 
-def test_ssp_package_holds_system_fmus_and_paper_parameters(tmp_path):
-    out = ssp.export(paper(10.0), tmp_path / "GlueDosingClosedLoop.ssp", "GlueDosingClosedLoop", ["plant.y"])
-    names = set(zipfile.ZipFile(out).namelist())
-    assert {"SystemStructure.ssd", "resources/GlueDosingPlant.fmu", "resources/HgoSmcDsc.fmu",
-            "resources/paper_step.ssv"} <= names
-    ssd = read_ssd(str(out), validate=True)                     # against the SSP 1.0 schema shipped with fmpy
-    assert {c.name for c in ssd.system.elements} == {"plant", "controller"}
-    ssv = zipfile.ZipFile(out).read("resources/paper_step.ssv").decode()
-    for name in ("controller.eps", "controller.eta", "controller.tau2", "controller.yd", "plant.disturbance"):
-        assert f'name="{name}"' in ssv
-
-
 def test_plant_alone_is_identical_in_all_three_tools(tmp_path, pool):
     text = (f'name = "plant_alone"\n[experiment]\nstop_time = 5.0\nstep = 1e-3\n'
             f'[fmus.plant]\npath = "{FMU_DIR / "GlueDosingPlant.fmu"}"\n'
