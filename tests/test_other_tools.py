@@ -7,7 +7,6 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-from fmpy.ssp.ssd import read_ssd
 
 from fmuutil import FMU_DIR, MODELS, ROOT
 from harness import interop, master, scenario
