@@ -40,7 +40,7 @@ $(foreach d,$(MODEL_DIRS),$(eval $(call DISCOVER,$(d),$(call model_id,$(d)))))
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp container fuzz memcheck clean FORCE
+.PHONY: all venv fmus importers run test bench ssp container fuzz memcheck clean FORCE
 all: fmus
 
 venv: $(STAMP)
@@ -92,6 +92,21 @@ $(call platform_binary,$(1),$(2)): $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1
 	  -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(LAYER_C) $$(SRC_$(1)) $(PLATFORM_LIBS_$(2))
 endef
 $(foreach m,$(MODELS),$(foreach p,$(PLATFORMS),$(eval $(call PLATFORM_RULES,$(m),$(p)))))
+
+# The C importer of the platform tests (tests/importer/importer.c), built for linux64 (gcc) and, with the same
+# zig targets, for win64/win32: tests/test_platforms.py runs the Windows binaries through it under wine.
+IMPORTER_PLATFORMS := linux64 $(filter win64 win32,$(PLATFORMS))
+EXE_linux64 :=
+EXE_win64   := .exe
+EXE_win32   := .exe
+IMPORTERS := $(foreach p,$(IMPORTER_PLATFORMS),$(BUILD)/importer/$(p)/importer$(EXE_$(p)))
+$(BUILD)/importer/linux64/importer: tests/importer/importer.c $(STAMP)
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -I$(FMI_INC) -o $@ $< -ldl
+$(BUILD)/importer/%/importer.exe: tests/importer/importer.c $(STAMP)
+	@mkdir -p $(@D)
+	$(ZIG_CC) -target $(TARGET_$*) -std=c99 -O2 -Wall -Wextra -Werror -I$(FMI_INC) -o $@ $<
+importers: $(IMPORTERS)
 # ---------------------------------------------------------------------------------------------------------
 
 # $(1) = model identifier
@@ -145,8 +160,8 @@ run: fmus
 	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
-test: fmus $(FUZZERS)
-	$(PY) -m pytest -q tests
+test: fmus $(FUZZERS) $(IMPORTERS)
+	$(PY) -m pytest -q -rs tests
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
 $(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/export/ssp.py $(FMUS)
