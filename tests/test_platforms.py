@@ -25,6 +25,8 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 
 from fmuutil import MODELS, ROOT, fmu_path, run_cs
+from harness import scenario
+from harness.export import container
 
 lief = pytest.importorskip("lief")
 
@@ -216,3 +218,35 @@ def test_fmpy_compile_rebuilds_a_binary_with_identical_results(tmp_path, model):
     assert a.dtype.names == b.dtype.names
     for name in a.dtype.names:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+# ---- the container FMU: only platforms that it and all its components carry ------------------------------
+
+def container_platforms(fmu: Path) -> tuple[set[str], dict[str, set[str]]]:
+    """(platforms of the container's own binary, {component folder: platforms of its binaries})."""
+    names = zipfile.ZipFile(fmu).namelist()
+    own = {n.split("/")[1] for n in names if n.startswith("binaries/") and not n.endswith("/")}
+    comps: dict[str, set[str]] = {}
+    for n in names:
+        parts = n.split("/")
+        if len(parts) == 5 and parts[0] == "resources" and parts[2] == "binaries" and parts[4]:
+            comps.setdefault(parts[1], set()).add(parts[3])
+    return own, comps
+
+
+@pytest.mark.parametrize("strip", [None, "darwin64"])
+def test_container_declares_only_platforms_all_its_parts_carry(tmp_path, strip):
+    sc = scenario.load(ROOT / "scenarios" / "closed_loop_container.toml")[0]
+    if strip:                                   # a component without one platform: the container drops it
+        plant = tmp_path / "GlueDosingPlant.fmu"
+        with zipfile.ZipFile(sc.fmus["plant"].path) as zin, zipfile.ZipFile(plant, "w") as zout:
+            for item in zin.infolist():
+                if not item.filename.startswith(f"binaries/{strip}/"):
+                    zout.writestr(item, zin.read(item))
+        sc.fmus["plant"].path = plant
+    own, comps = container_platforms(container.build(sc, tmp_path / "Loop.fmu", "Loop"))
+    expected = {"linux64", "win64", "darwin64"} - {strip}           # fmpy ships these three container binaries
+    assert own == expected
+    assert set(comps) == {"GlueDosingPlant", "HgoSmcDsc"}
+    for folder, carried in comps.items():
+        assert own <= carried, folder

@@ -7,13 +7,17 @@ variables container outputs. Three workarounds for fmpy 0.3.32, documented in RE
 - its FMI 2 writer gives connections the type 'Real', which its binary rejects: connectors typed Float64;
 - its binary numbers FMI 2 variables from 1 (FMI 3 reserves 0 for time): an independent 'time' first;
 - it reads Integer and Boolean variables of FMI 2 components with fmi2GetReal: such parameters are refused.
+fmpy ships its container binary for linux64, win64 and darwin64; the archive keeps only those platforms that
+every component carries too (ours carry all three), so it never declares a platform it cannot run on.
 """
 from __future__ import annotations
 
 import copy
+import io
 import shutil
 import tempfile
 import uuid
+import zipfile
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -37,6 +41,27 @@ def _float64(v: ModelVariable) -> ModelVariable:
     w = copy.copy(v)
     w.type = "Float64"
     return w
+
+
+def platforms(fmu: Path) -> set[str]:
+    """The platform folders binaries/<platform>/ that hold a file in the FMU archive."""
+    with zipfile.ZipFile(fmu) as z:
+        return {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2
+                and not n.endswith("/")}
+
+
+def keep_platforms(container: Path, carried: set[str]) -> None:
+    """Rewrite the container archive without the binaries/<platform>/ folders of fmpy's container binary
+    for which some component has no binary: the container declares only platforms it can run on."""
+    drop = platforms(container) - carried
+    if not drop:
+        return
+    data = container.read_bytes()
+    with zipfile.ZipFile(io.BytesIO(data)) as zin, zipfile.ZipFile(container, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            parts = item.filename.split("/")
+            if not (parts[0] == "binaries" and len(parts) > 1 and parts[1] in drop):
+                zout.writestr(item, zin.read(item))
 
 
 def build(sc: Scenario, out: Path, name: str) -> Path:
@@ -85,7 +110,12 @@ def build(sc: Scenario, out: Path, name: str) -> Path:
     work = Path(tempfile.mkdtemp(prefix="container-"))
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(out, lambda tmp: create_container_fmu(cfg, work, tmp))   # fmpy empties `work`, builds there
+        carried = set.intersection(*(platforms(spec.path) for spec in sc.fmus.values()))
+
+        def write(tmp: Path) -> None:
+            create_container_fmu(cfg, work, tmp)                # fmpy empties `work`, builds there
+            keep_platforms(tmp, carried)
+        write_atomic(out, write)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return out
