@@ -109,7 +109,9 @@ def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> 
     n = int(round(stop / step))
     ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
     obs = CosimObserver.create_time_series(buffer_size=n + 10)
+    last = CosimObserver.create_last_value()
     ex.add_observer(obs)
+    ex.add_observer(last)
     refs = []
     for q in record:
         inst, var = q.split(".", 1)
@@ -122,8 +124,11 @@ def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> 
     out, times = {}, np.array([])
     for q, index, vr in refs:
         t_ns, _steps, values = obs.time_series_real_samples(index, vr, from_step=0, sample_count=n + 1)
-        out[q] = np.array(values)
-        times = np.array(t_ns) * 1e-9
+        times, out[q] = np.array(t_ns) * 1e-9, np.array(values)
+        if len(values) == n:                     # the series stops one step short: add the value at `stop`
+            out[q] = np.append(out[q], last.last_real_values(index, [vr])[0])
+    if len(times) == n:
+        times = np.append(times, n * step)
     return times, out
 
 
@@ -140,3 +145,31 @@ def run_ecos_ssp(ssp: Path, step: float, n_steps: int, record: list[str],
         result = sim.get_time(), {q: sim.get_real(q.replace(".", "::", 1)) for q in record}
         sim.terminate()
     return result
+
+
+def main(argv: list[str] | None = None) -> None:
+    """`python -m harness.interop SSP`: the package's output at --stop in libcosim, ECOS and fmpy.ssp."""
+    import argparse
+    from types import SimpleNamespace
+    ap = argparse.ArgumentParser(prog="python -m harness.interop", description=main.__doc__)
+    ap.add_argument("ssp", type=Path)
+    ap.add_argument("--stop", type=float, default=5.0)
+    ap.add_argument("--step", type=float, default=1e-4)
+    ap.add_argument("--output", default="plant.y", help="'instance.variable' to report")
+    a = ap.parse_args(argv)
+    if not a.ssp.is_file():
+        raise SystemExit(f"python -m harness.interop: no such SSP file: {a.ssp}")
+    n = int(round(a.stop / a.step))
+    params = package_parameters(a.ssp)
+    t, lc = run_libcosim_ssp(a.ssp, a.step, a.stop, [a.output])
+    rows = [("libcosim from_ssp_file", float(t[-1]), float(lc[a.output][-1]))]
+    te, ec = run_ecos_ssp(a.ssp, a.step, n, [a.output], params.name)
+    rows.append((f"ECOS, set '{params.name}'", te, ec[a.output]))
+    fp = run_fmpy_ssp(a.ssp, SimpleNamespace(start_time=0.0, stop_time=a.stop, step=a.step))
+    rows.append(("fmpy.ssp, explicit set", float(fp["time"][-1] + a.step), float(fp[a.output][-1])))
+    for tool, when, value in rows:
+        print(f"{tool:<24} t = {when:<20.15g} {a.output} = {value:.15g}")
+
+
+if __name__ == "__main__":
+    main()

@@ -110,7 +110,10 @@ def test_libcosim_without_the_bindings_does_not_track(package, tmp_path):
 
 
 def test_ecos_applies_the_named_set_of_the_ssp_file(package, jacobi):
-    pytest.importorskip("ecospy", reason="ecospy cannot load (Debian package libtbb12 missing?)")
+    try:
+        import ecospy  # noqa: F401  (loads ECOS's shared library, which needs libtbb.so.12)
+    except (ImportError, OSError) as e:
+        pytest.skip(f"ECOS cannot load ({e}): Debian package libtbb12 missing")
     sc, y = jacobi
     n = sc.n_steps
     t, ec = interop.run_ecos_ssp(package, sc.step, n, ["plant.y", "controller.yd"], "paper_step")
