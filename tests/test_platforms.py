@@ -34,10 +34,11 @@ PLATFORMS = {"linux64": ".so", "win64": ".dll", "win32": ".dll", "darwin64": ".d
 IMPORTER = ROOT / "build" / "importer"
 WINEPREFIX = ROOT / "build" / "wine"
 STEP = 1e-3
-# the step each response is run with: the plant's from rest with u = 98 (30 Hz operating point), the
-# controllers' with constant y = 1, yd = 10
-RESPONSE = {"GlueDosingPlant": ({"u": 98.0}, 5.0)}
-CONTROLLER_RESPONSE = ({"yd": 10.0, "y": 1.0}, 1.0)
+# the step each response is run with: the plant's from rest with u = 98 (30 Hz operating point) and the
+# paper's disturbance 0.1 sin 4t + 0.1 cos 6t (exercises each platform's libm), the controllers' with
+# constant y = 1, yd = 10
+RESPONSE = {"GlueDosingPlant": ({"u": 98.0}, {"disturbance": 1}, 5.0)}
+CONTROLLER_RESPONSE = ({"yd": 10.0, "y": 1.0}, {}, 1.0)
 
 
 @cache
@@ -97,7 +98,8 @@ def test_linux64_needs_no_glibc_newer_than_2_17(model):
 
 # ---- step responses through our C importer ------------------------------------------------------------
 
-def response_setup(model: str) -> tuple[dict[str, float], float]:
+def response_setup(model: str) -> tuple[dict[str, float], dict[str, int], float]:
+    """(Real inputs, Integer parameters, stop time) of the model's step response."""
     return RESPONSE.get(model, CONTROLLER_RESPONSE)
 
 
@@ -118,7 +120,7 @@ def outputs(model: str) -> list[str]:
 
 def importer_command(model: str, platform: str) -> list[str]:
     work, variables, guid = unpacked_fmu(model)
-    inputs, stop = response_setup(model)
+    inputs, integers, stop = response_setup(model)
     lib = work / "binaries" / platform / f"{model}{PLATFORMS[platform]}"
     if platform.startswith("win"):
         exe = IMPORTER / platform / "importer.exe"
@@ -130,6 +132,8 @@ def importer_command(model: str, platform: str) -> list[str]:
     cmd += [lib_arg, guid, (work / "resources").as_uri(), repr(STEP), str(int(round(stop / STEP)))]
     for name, value in inputs.items():
         cmd += ["-r", f"{variables[name].valueReference}={value!r}"]
+    for name, value in integers.items():
+        cmd += ["-i", f"{variables[name].valueReference}={value}"]
     for name in outputs(model):
         cmd += ["-o", str(variables[name].valueReference)]
     return cmd
@@ -158,10 +162,10 @@ def linux64_response(model: str) -> np.ndarray:
 @pytest.mark.parametrize("model", MODELS)
 def test_our_importer_runs_linux64_like_fmpy(model):
     """The importer itself, against fmpy driving the same binary: bit-identical."""
-    inputs, stop = response_setup(model)
+    inputs, integers, stop = response_setup(model)
     ours = linux64_response(model)
     ref = run_cs(model, stop, STEP, outputs(model), inputs={k: (lambda t, v=v: v) for k, v in inputs.items()},
-                 params=inputs)
+                 params={**inputs, **integers})
     assert ours.shape == (int(round(stop / STEP)) + 1, len(outputs(model)))
     for j, name in enumerate(outputs(model)):
         np.testing.assert_array_equal(ours[:, j], ref[name], err_msg=name)
@@ -190,9 +194,8 @@ def test_windows_binary_under_wine_equals_linux64(model, platform):
     lin = linux64_response(model)
     assert win.shape == lin.shape
     np.testing.assert_allclose(win, lin, rtol=1e-12, atol=1e-12)
-    if model == "GlueDosingPlant":                       # y rises from rest toward the static gain times u
-        y = win[:, outputs(model).index("y")]
-        assert y[0] == 0.0 and 0.0 < y[-1] < 0.10208 * 98.0
+    if model == "GlueDosingPlant":                       # the disturbance ran: D(0) = 0.1 cos 0 (eq. 16)
+        assert win[0, outputs(model).index("D")] == pytest.approx(0.1, abs=1e-15)
 
 
 # ---- fmpy compile: the source FMU rebuilt by an FMI tool on its own -------------------------------------
@@ -212,9 +215,10 @@ def test_fmpy_compile_rebuilds_a_binary_with_identical_results(tmp_path, model):
                        text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     assert f"binaries/linux64/{model}.so" in zipfile.ZipFile(stripped).namelist()
-    inputs, stop = response_setup(model)
-    a = simulate_fmu(str(src), stop_time=stop, step_size=STEP, start_values=inputs)
-    b = simulate_fmu(str(stripped), stop_time=stop, step_size=STEP, start_values=inputs)
+    inputs, integers, stop = response_setup(model)
+    start = {**inputs, **integers}
+    a = simulate_fmu(str(src), stop_time=stop, step_size=STEP, start_values=start)
+    b = simulate_fmu(str(stripped), stop_time=stop, step_size=STEP, start_values=start)
     assert a.dtype.names == b.dtype.names
     for name in a.dtype.names:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
