@@ -40,7 +40,7 @@ $(foreach d,$(MODEL_DIRS),$(eval $(call DISCOVER,$(d),$(call model_id,$(d)))))
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus importers run test bench ssp container fuzz memcheck clean FORCE
+.PHONY: all venv fmus importers run check test bench ssp container fuzz memcheck clean FORCE
 all: fmus
 
 venv: $(STAMP)
@@ -128,7 +128,6 @@ $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $$(call platform_bina
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
-
 # the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind
 SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 define FUZZ_RULES
@@ -160,6 +159,12 @@ run: fmus
 	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
+# fast tier: everything but the slow, Dask, other-tool, wine and fuzz tests (<= 30 s)
+FAST := not slow and not dask and not interop and not wine and not fuzz
+check: fmus
+	$(PY) -m pytest -q -m "$(FAST)" tests
+
+# -rs: a test skipped for a missing tool (wine, ECOS's libtbb12) says so in one line
 test: fmus $(FUZZERS) $(IMPORTERS)
 	$(PY) -m pytest -q -rs tests
 
