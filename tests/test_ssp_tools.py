@@ -132,5 +132,5 @@ def test_fmpy_ssp_with_the_package_sets_passed_explicitly(package, jacobi):
     n = min(len(fp), len(y) - 1)
     diff = np.abs(fp[:n] - y[1:n + 1])                           # fmpy rows hold end-of-step values
     assert abs(fp[n - 1] - YD) < 1e-3 and abs(y[n] - YD) < 1e-3
-    assert diff.max() > 1e-6                                     # the first step does differ ...
-    assert diff[-1] < 1e-3                                       # ... and the loop forgets it
+    assert 1e-6 < diff.max() < 2.0                               # the first step does differ (1.7 L/min) ...
+    assert diff[-1] < 1e-6                                       # ... and the loop forgets it
