@@ -14,10 +14,11 @@ import pytest
 from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 
-from fmuutil import ROOT
+from fmuutil import FMU_DIR, ROOT
 from harness import interop, master, scenario
+from harness.export import ssp
 from harness.fmu import Pool
-from harness_util import cli
+from harness_util import cli, write
 
 pytestmark = pytest.mark.interop
 
@@ -134,3 +135,26 @@ def test_fmpy_ssp_with_the_package_sets_passed_explicitly(package, jacobi):
     assert abs(fp[n - 1] - YD) < 1e-3 and abs(y[n] - YD) < 1e-3
     assert 1e-6 < diff.max() < 2.0                               # the first step does differ (1.7 L/min) ...
     assert diff[-1] < 1e-6                                       # ... and the loop forgets it
+
+
+def test_names_that_need_escaping_survive_the_package(tmp_path):
+    """An instance name with XML's special characters: the SSD stays valid and fmpy.ssp runs it like the
+    harness (the plant alone is bit-identical between the two, see test_other_tools)."""
+    inst = 'pl<a>nt & "co"'
+    text = (f'name = "odd"\n[experiment]\nstop_time = 0.5\nstep = 1e-3\n'
+            f'[fmus.\'{inst}\']\npath = "{FMU_DIR / "GlueDosingPlant.fmu"}"\nparameters = {{ K_v = 0.25 }}\n'
+            f'[sources]\n\'{inst}.u\' = {{ type = "constant", value = 98.0 }}\n[record]\nvariables = [\'{inst}.y\']\n')
+    sc = scenario.load(write(tmp_path, text))[0]
+    out = ssp.export(sc, tmp_path / "odd.ssp", "odd & <system>", [f"{inst}.y"])
+    doc = read_ssd(str(out), validate=True)
+    assert doc.system.name == "odd & <system>" and [c.name for c in doc.system.elements] == [inst]
+    params = interop.package_parameters(out)
+    assert {p.name: float(p.value) for p in params.parameters} == {f"{inst}.K_v": 0.25, f"{inst}.u": 98.0}
+    pool = Pool()
+    try:
+        ours = master.run(sc, pool).columns[f"{inst}.y"]
+    finally:
+        pool.close()
+    fp = interop.run_fmpy_ssp(out, sc)[f"{inst}.y"]
+    n = min(len(fp), len(ours) - 1)
+    np.testing.assert_array_equal(fp[:n], ours[1:n + 1])

@@ -1,8 +1,8 @@
 """Export a scenario as an SSP 1.0 package (SystemStructure.ssd + FMUs + one parameter set per component).
 
 The FMUs go to resources/, the connections become SSD connections. Each component's parameters and constant
-sources become its own parameter set resources/<instance>.ssv (unqualified variable names), bound inside its
-<ssd:Component> after <ssd:Connectors> (the schema's order): that is where libcosim and ECOS read bindings.
+sources become its own parameter set resources/<instance>.ssv (see ssv_name; unqualified variable names),
+bound inside its <ssd:Component> after <ssd:Connectors> (the schema's order): that is where libcosim and ECOS read bindings.
 Every set carries the same name (the scenario's), so a tool that selects a parameter set by name finds it in
 every component. Bound variables of causality parameter are declared as connectors of kind "parameter"; bound
 inputs that nothing drives stay undeclared (fmpy.ssp drives every declared input from its connector, which
@@ -12,6 +12,7 @@ All XML is written with xml.etree.ElementTree (names are escaped by the library)
 """
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -37,6 +38,13 @@ def _q(ns: str, tag: str) -> str:
 def _xml(root: ET.Element) -> bytes:
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def ssv_name(index: int, inst: str) -> str:
+    """The package path of an instance's parameter set: resources/<instance>.ssv when the instance name is a
+    plain file name, else resources/parameters<index>.ssv."""
+    return f"resources/{inst}.ssv" if re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", inst) else \
+        f"resources/parameters{index}.ssv"
 
 
 def bindings(sc: Scenario, models: dict[str, Unpacked]) -> dict[str, list[tuple[str, str, object]]]:
@@ -83,7 +91,7 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
     root = ET.Element(_q(SSD, "SystemStructureDescription"), {"version": "1.0", "name": system})
     sysel = ET.SubElement(root, _q(SSD, "System"), {"name": system})
     elements = ET.SubElement(sysel, _q(SSD, "Elements"))
-    for inst, spec in sc.fmus.items():
+    for index, (inst, spec) in enumerate(sc.fmus.items()):
         comp = ET.SubElement(elements, _q(SSD, "Component"), {
             "name": inst, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{spec.path.name}"})
         if used[inst]:
@@ -97,7 +105,7 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
                 ET.SubElement(c, _q(SSC, models[inst].variables[var].type))
         if rows[inst]:
             pbs = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
-            ET.SubElement(pbs, _q(SSD, "ParameterBinding"), {"source": f"resources/{inst}.ssv"})
+            ET.SubElement(pbs, _q(SSD, "ParameterBinding"), {"source": ssv_name(index, inst)})
     if sc.connections:
         links = ET.SubElement(sysel, _q(SSD, "Connections"))
         for c in sc.connections:
@@ -115,7 +123,7 @@ def export(sc: Scenario, out: Path, system: str, extra: list[str] | None = None)
     try:
         rows = bindings(sc, models)
         ssd = system_structure(sc, models, system, rows, extra or [])
-        sets = {inst: parameter_set(sc.name, r) for inst, r in rows.items() if r}
+        sets = {ssv_name(i, inst): parameter_set(sc.name, r) for i, (inst, r) in enumerate(rows.items()) if r}
     finally:
         for m in models.values():
             m.cleanup()
@@ -123,8 +131,8 @@ def export(sc: Scenario, out: Path, system: str, extra: list[str] | None = None)
     def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", ssd)
-            for inst, data in sets.items():
-                z.writestr(f"resources/{inst}.ssv", data)
+            for name, data in sets.items():
+                z.writestr(name, data)
             for spec in sc.fmus.values():
                 if f"resources/{spec.path.name}" not in z.namelist():      # two instances may share one FMU
                     z.write(spec.path, f"resources/{spec.path.name}")
