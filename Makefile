@@ -79,6 +79,7 @@ EXT_win64   := dll
 EXT_win32   := dll
 EXT_darwin64 := dylib
 PLATFORM_FLAGS_linux64 := -fPIC
+PLATFORM_FLAGS_darwin64 = -Wl,-install_name,@rpath/$$(@F)
 PLATFORM_LIBS_linux64  := -lm
 PLATFORM_CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden
 platform_binary  = $(BUILD)/$(1)/$(2)/$(1).$(EXT_$(2))

@@ -29,6 +29,7 @@ from harness import scenario
 from harness.export import container
 
 lief = pytest.importorskip("lief")
+lief.logging.disable()
 
 PLATFORMS = {"linux64": ".so", "win64": ".dll", "win32": ".dll", "darwin64": ".dylib"}
 IMPORTER = ROOT / "build" / "importer"
@@ -75,10 +76,15 @@ def test_binary_is_a_library_of_its_platform_exporting_exactly_fmi2(model, platf
         assert isinstance(b, lief.PE.Binary) and b.header.machine == machine
         assert b.header.has_characteristic(lief.PE.Header.CHARACTERISTICS.DLL)
         exported = {e.name for e in b.get_export().entries}
+        # only the Windows kernel and the Universal C Runtime (part of Windows 10 and later)
+        for lib in b.libraries:
+            assert lib.lower() == "kernel32.dll" or lib.startswith("api-ms-win-crt-"), lib
     else:
         assert isinstance(b, lief.MachO.Binary) and b.header.cpu_type == lief.MachO.Header.CPU_TYPE.X86_64
         assert b.header.file_type == lief.MachO.Header.FILE_TYPE.DYLIB
         exported = {s.name[1:] for s in b.exported_symbols}    # C names carry a leading '_' on Mach-O
+        libs = [lib.name for lib in b.libraries]               # its own install name, then what it links
+        assert libs == [f"@rpath/{model}.dylib", "/usr/lib/libSystem.B.dylib"], libs
         # the two symbols every Mach-O dylib's linker defines for its own header, not functions
         exported -= {"_mh_dylib_header", "__dso_handle"}
     assert exported == fmi2_functions()
