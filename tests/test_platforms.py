@@ -206,6 +206,17 @@ def test_windows_binary_under_wine_equals_linux64(model, platform):
 
 # ---- fmpy compile: the source FMU rebuilt by an FMI tool on its own -------------------------------------
 
+@pytest.mark.parametrize("model", MODELS)
+def test_source_files_name_every_c_file_of_sources(model):
+    md = read_model_description(str(fmu_path(model)))
+    (config,) = md.buildConfigurations                         # one for both interfaces (fmpy's reading)
+    listed = config.sourceFileSets[0].sourceFiles
+    shipped = [n[len("sources/"):] for n in zipfile.ZipFile(fmu_path(model)).namelist()
+               if n.startswith("sources/") and n.endswith(".c")]
+    assert len(listed) == len(set(listed)) and set(listed) == set(shipped)
+
+
+
 @pytest.mark.interop
 @pytest.mark.parametrize("model", MODELS)
 def test_fmpy_compile_rebuilds_a_binary_with_identical_results(tmp_path, model):

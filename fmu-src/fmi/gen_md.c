@@ -109,7 +109,7 @@ static void number_attr(const char *attr, double x)
     printf(" %s=\"%s\"", attr, buf);
 }
 
-/* Build configuration of the source FMU (FMI 2.0 section 2.2, "sources"): the C files in sources/ that
+/* <SourceFiles> of the source FMU (FMI 2.0 section 2.2, "sources"): the C files in sources/ that
  * an importer compiles into one binary (headers are found in sources/ itself). Given as the arguments
  * of gen_md by the build, which knows the model's sources; printed as file names only. */
 static void source_files(int n, char **paths)
