@@ -4,8 +4,9 @@
   linux64 one needs no glibc symbol newer than 2.17;
 - our C importer (tests/importer) runs a Co-Simulation step response of each binary: natively for linux64
   (checked against fmpy), under wine for win64/win32, which must equal linux64 to 1e-12;
-- `fmpy compile` rebuilds a working linux64 binary from sources/ alone, with bit-identical results.
-darwin64 cannot be run here: only its format and exports are checked.
+- `fmpy compile` rebuilds a working linux64 binary from sources/ alone, with bit-identical results;
+- the container FMU declares only platforms that its own binary and all its components carry.
+darwin64 cannot be run here: only its format, libraries and exports are checked.
 """
 from __future__ import annotations
 
