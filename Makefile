@@ -162,7 +162,7 @@ run: fmus
 
 # fast tier: everything but the slow, Dask, other-tool, wine and fuzz tests (<= 30 s)
 FAST := not slow and not dask and not interop and not wine and not fuzz
-check: fmus
+check: fmus $(IMPORTERS)
 	$(PY) -m pytest -q -m "$(FAST)" tests
 
 # -rs: a test skipped for a missing tool (wine, ECOS's libtbb12) says so in one line
