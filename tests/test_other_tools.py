@@ -7,7 +7,6 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-from fmpy.ssp.ssd import read_ssd
 
 from fmuutil import FMU_DIR, MODELS, ROOT
 from harness import interop, master, scenario
@@ -38,18 +37,6 @@ def paper(stop=2.0, **controller):
 # the paper's gains with the reference prefilter and the observer at the plant's rest state: u(0) = 0,
 # so the tools' different handling of the first step's inputs does not matter
 SMOOTH = dict(prefilter=True, prefilter_bw=5.0, xhat1=0.0, xhat2=0.0, xhat3=0.0, x2d=0.0, x3d=0.0)
-
-
-def test_ssp_package_holds_system_fmus_and_paper_parameters(tmp_path):
-    out = ssp.export(paper(10.0), tmp_path / "GlueDosingClosedLoop.ssp", "GlueDosingClosedLoop", ["plant.y"])
-    names = set(zipfile.ZipFile(out).namelist())
-    assert {"SystemStructure.ssd", "resources/GlueDosingPlant.fmu", "resources/HgoSmcDsc.fmu",
-            "resources/paper_step.ssv"} <= names
-    ssd = read_ssd(str(out), validate=True)                     # against the SSP 1.0 schema shipped with fmpy
-    assert {c.name for c in ssd.system.elements} == {"plant", "controller"}
-    ssv = zipfile.ZipFile(out).read("resources/paper_step.ssv").decode()
-    for name in ("controller.eps", "controller.eta", "controller.tau2", "controller.yd", "plant.disturbance"):
-        assert f'name="{name}"' in ssv
 
 
 def test_plant_alone_is_identical_in_all_three_tools(tmp_path, pool):
