@@ -77,7 +77,7 @@ def run_libcosim(sc: Scenario, record: list[str]) -> tuple[np.ndarray, dict[str,
 def package_parameters(ssp: Path):
     """Every component's parameter set of the .ssp package as one fmpy ParameterSet with qualified names
     ('instance.variable', what fmpy.ssp expects), read from the bindings of the package's SSD."""
-    from fmpy.ssp.ssd import ParameterSet, read_ssd, read_ssv
+    from fmpy.ssp.ssd import ParameterSet, read_ssd
     ssd = read_ssd(str(ssp))
     merged = ParameterSet(name=None, parameters=[])
     for comp in ssd.system.elements:
