@@ -101,9 +101,9 @@ def run_cli(path, out, address):
 
 def test_the_clean_worker_environment_cannot_import_harness(tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    p = subprocess.run([sys.executable, "-I", "-S", "-c", CLEAN + "import distributed, fmpy, numpy, scipy, tqdm; "
-                        "import harness"], cwd=tmp_path, env={**env, "PYTHONNOUSERSITE": "1"},
-                       capture_output=True, text=True, timeout=60)
+    imports = "import distributed, fmpy, numpy, scipy, tqdm, jsonschema; import harness"
+    p = subprocess.run([sys.executable, "-I", "-S", "-c", CLEAN + imports], cwd=tmp_path,
+                       env={**env, "PYTHONNOUSERSITE": "1"}, capture_output=True, text=True, timeout=60)
     assert p.returncode == 1 and "ModuleNotFoundError: No module named 'harness'" in p.stderr
 
 

@@ -2,7 +2,7 @@
 scheduler, whose workers need only the pinned third-party packages.
 
 The workers of an existing cluster do not have the harness: `connect` ships it with distributed's own upload
-mechanism, `Client.upload_file` of a zip of the harness package (the .py files of this installed copy). Dask
+mechanism, `Client.upload_file` of a zip of the harness package (the files of this installed copy). Dask
 registers the upload as a worker plugin, so a worker that joins later (a replacement for one that died) gets
 it too; each worker puts the zip on its sys.path. The native stepping library and the FMUs travel as data
 with the tasks (sweep/worker.py), never as files the workers must already have.
@@ -24,11 +24,12 @@ PACKAGE = Path(harness.__file__).resolve().parent
 
 
 def package_zip(folder: Path) -> Path:
-    """A zip of the harness package's Python files (importable from the zip), named by its content hash."""
+    """A zip of the harness package (its .py files and package data such as scenario.schema.json, read with
+    importlib.resources; importable from the zip), named by its content hash."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        for f in sorted(PACKAGE.rglob("*.py")):
-            if "__pycache__" not in f.parts:
+        for f in sorted(PACKAGE.rglob("*")):
+            if f.is_file() and "__pycache__" not in f.parts and f.suffix not in (".pyc", ".so"):
                 info = zipfile.ZipInfo(str(Path("harness") / f.relative_to(PACKAGE)), (2020, 1, 1, 0, 0, 0))
                 z.writestr(info, f.read_bytes(), zipfile.ZIP_DEFLATED)
     data = buf.getvalue()
