@@ -49,7 +49,7 @@ def test_same_out_twice_is_refused_and_force_replaces_the_whole_folder(tmp_path)
     assert _snapshot(out) == before                                   # nothing lost
     p = cli("run", str(pid), "--out", str(out), "--quiet", "--force")
     assert p.returncode == 0, p.stderr
-    assert set(os.listdir(out)) == {"result.csv", "metrics.json", "tracking.png", "control.png"}
+    assert set(os.listdir(out)) == {"result.csv", "metrics.json", "tracking.png", "control.png", "report.html"}
     assert read_csv(out / "result.csv").dtype.names == ("time", "plant.y", "controller.u", "controller.yd")
     assert _leftovers(tmp_path, {"out", "paper.toml", "s.toml"}) == []
 
@@ -58,7 +58,7 @@ def test_an_existing_empty_folder_is_used(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     assert cli("run", str(write(tmp_path, SHORT)), "--out", str(out), "--quiet", "--no-plots").returncode == 0
-    assert set(os.listdir(out)) == {"result.csv", "metrics.json"}
+    assert set(os.listdir(out)) == {"result.csv", "metrics.json", "report.html"}
 
 
 def test_errors_leave_nothing_and_keep_an_existing_result(tmp_path):
@@ -158,7 +158,7 @@ def test_compare_writes_one_folder_per_run_atomically(tmp_path):
     out = tmp_path / "cmp"
     p = cli("compare", str(a), str(b), "--out", str(out), "--quiet", "--no-plots")
     assert p.returncode == 0, p.stderr
-    assert sorted(os.listdir(out)) == ["comparison.json", "comparison.md", "other", "plant_pid"]
+    assert sorted(os.listdir(out)) == ["comparison.json", "comparison.md", "other", "plant_pid", "report.html"]
     assert "not empty" in _one_line(cli("compare", str(a), str(b), "--out", str(out), "--quiet"))
 
 
