@@ -19,7 +19,9 @@ def test_a_throwaway_model_folder_builds_into_a_valid_fmu(tmp_path):
     shutil.copytree(MODEL, root / "lag")
     build = tmp_path / "build"
     before = subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, capture_output=True, text=True).stdout
-    p = subprocess.run(["make", "-s", f"MODEL_ROOTS={root}", f"BUILD={build}", "fmus"], cwd=ROOT,
+    # the linux64 binary only: discovery and packaging are what is tested here; every platform of the shipped
+    # models is tested in test_platforms.py
+    p = subprocess.run(["make", "-s", f"MODEL_ROOTS={root}", f"BUILD={build}", "PLATFORMS=linux64", "fmus"], cwd=ROOT,
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stdout + p.stderr
     fmu = build / "fmus" / "ThrowawayLag.fmu"

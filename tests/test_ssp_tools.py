@@ -139,12 +139,19 @@ def test_fmpy_ssp_with_the_package_sets_passed_explicitly(package, jacobi):
 
 def test_names_that_need_escaping_survive_the_package(tmp_path):
     """An instance name with XML's special characters: the SSD stays valid and fmpy.ssp runs it like the
-    harness (the plant alone is bit-identical between the two, see test_other_tools)."""
+    harness (the plant alone is bit-identical between the two, see test_other_tools). Scenario files cannot
+    hold such names (the loader refuses them, tests/test_cli_strict.py); the exporter is safe on its own, so
+    the scenario is renamed through the API after loading."""
     inst = 'pl<a>nt & "co"'
     text = (f'name = "odd"\n[experiment]\nstop_time = 0.5\nstep = 1e-3\n'
-            f'[fmus.\'{inst}\']\npath = "{FMU_DIR / "GlueDosingPlant.fmu"}"\nparameters = {{ K_v = 0.25 }}\n'
-            f'[sources]\n\'{inst}.u\' = {{ type = "constant", value = 98.0 }}\n[record]\nvariables = [\'{inst}.y\']\n')
+            f'[fmus.plant]\npath = "{FMU_DIR / "GlueDosingPlant.fmu"}"\nparameters = {{ K_v = 0.25 }}\n'
+            f'[sources]\n"plant.u" = {{ type = "constant", value = 98.0 }}\n[record]\nvariables = ["plant.y"]\n')
     sc = scenario.load(write(tmp_path, text))[0]
+    spec = sc.fmus.pop("plant")
+    spec.name = inst
+    sc.fmus[inst] = spec
+    sc.sources = {f"{inst}.u": sc.sources["plant.u"]}
+    sc.record = [f"{inst}.y"]
     out = ssp.export(sc, tmp_path / "odd.ssp", "odd & <system>", [f"{inst}.y"])
     doc = read_ssd(str(out), validate=True)
     assert doc.system.name == "odd & <system>" and [c.name for c in doc.system.elements] == [inst]
