@@ -10,7 +10,7 @@ typedef struct { double z1, z2, z3, x2bar, x3bar, u; Reference ref; } Law;
 static Law control_law(const FmuInstance *c, const double *x)
 {
     Law l;
-    double xs[3];
+    double xs[4];
     hgo_estimates(c, &x[XI_xhat1], xs);
     const Reference r = l.ref = reference_get(c, x);
     l.z1 = xs[0] - r.r;
@@ -21,7 +21,8 @@ static Law control_law(const FmuInstance *c, const double *x)
     l.x3bar = -l.z1 - V(c2) * l.z2 + dx2bar;
     l.z3 = xs[2] - l.x3bar;
     const double dx3bar = -(xs[1] - r.r1) - V(c2) * (xs[2] - dx2bar) + ddx2bar;
-    const double u = (-l.z2 - V(c3) * l.z3 - hgo_f(c, xs) + dx3bar - V(eta) * smc_switching(c, l.z3)) / V(g);
+    const double u = (-l.z2 - V(c3) * l.z3 - hgo_f(c, xs) + dx3bar - V(eta) * smc_switching(c, l.z3)) / V(g)
+                   - xs[3];                                  /* eso: cancel the estimated input disturbance */
     l.u = control_limit(c, u);
     return l;
 }
@@ -51,4 +52,5 @@ void model_outputs(FmuInstance *c, const double *x)
     V(x2bar) = l.x2bar;
     V(x3bar) = l.x3bar;
     V(yd_f) = l.ref.r;
+    V(u_ref) = l.ref.u;
 }

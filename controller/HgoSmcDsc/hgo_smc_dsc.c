@@ -8,7 +8,7 @@ typedef struct { double x2bar, dx2d, x3bar, dx3d, z1, z2, z3, u_law, u; Referenc
 static Law control_law(const FmuInstance *c, const double *x)
 {
     Law l;
-    double xs[3];
+    double xs[4];
     hgo_estimates(c, &x[XI_xhat1], xs);
     l.ref = reference_get(c, x);
     l.z1 = xs[0] - l.ref.r;                                   /* eq. 23 */
@@ -18,7 +18,8 @@ static Law control_law(const FmuInstance *c, const double *x)
     l.x3bar = -V(c2) * l.z2 + l.dx2d;                         /* eq. 30 */
     l.dx3d = (l.x3bar - x[XI_x3d]) / V(tau3);                 /* eq. 31 */
     l.z3 = xs[2] - x[XI_x3d];                                 /* eq. 33 */
-    l.u_law = (-V(c3) * l.z3 - hgo_f(c, xs) + l.dx3d - V(eta) * smc_switching(c, l.z3)) / V(g);   /* eq. 35 */
+    l.u_law = (-V(c3) * l.z3 - hgo_f(c, xs) + l.dx3d - V(eta) * smc_switching(c, l.z3)) / V(g)   /* eq. 35 */
+                - xs[3];                                  /* eso: cancel the estimated input disturbance */
     l.u = control_limit(c, l.u_law);
     return l;
 }
@@ -61,4 +62,5 @@ void model_outputs(FmuInstance *c, const double *x)
     V(z2) = l.z2;
     V(z3) = l.z3;
     V(yd_f) = l.ref.r;
+    V(u_ref) = l.ref.u;
 }

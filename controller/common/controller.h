@@ -9,21 +9,25 @@
 
 #define V(id) (c->d.v[VR_##id])
 
-/* reference and its first three derivatives */
-typedef struct { double r, r1, r2, r3; } Reference;
+/* reference, its first three derivatives and (trajectory option) the feedforward input u of the path */
+typedef struct { double r, r1, r2, r3, u; } Reference;
 
 static inline double clamp(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
 /* ---- high-gain observer (hgo.c) ---- */
 /* observer-error polynomial s^3 + a1 s^2 + a2 s + a3 Hurwitz? (Routh) */
 int hgo_hurwitz(double alpha1, double alpha2, double alpha3);
+/* s^4 + a1 s^3 + a2 s^2 + a3 s + a4 Hurwitz? (Routh; extended-state observer) */
+int hgo_hurwitz4(double a1, double a2, double a3, double a4);
 fmi2Status hgo_check(FmuInstance *c);
-/* eq. 18: dxhat from the estimate xhat, the held measurement y and the applied u */
+/* eq. 18: dxhat[0..3] from the estimate xhat[0..3], the held measurement y and the applied u
+ * (xhat[3], the extended state d, only with eso; its derivative is 0 otherwise) */
 void hgo_derivatives(const FmuInstance *c, const double *xhat, double u, double *dxhat);
 /* the u the observer is fed: in Co-Simulation the u applied over the step (the held
  * output, as a sampled controller knows it), in Model Exchange the current law u_now */
 double hgo_input(const FmuInstance *c, double u_now);
-/* estimates the control law uses: xhat, saturated if sat_xhat (Khalil & Praly) */
+/* estimates the control law uses: xs[0..2] = xhat, saturated if sat_xhat (Khalil & Praly),
+ * xs[3] = the input disturbance estimate d (0 without eso) */
 void hgo_estimates(const FmuInstance *c, const double *xhat, double *xs);
 /* nominal f(x) of eq. 16 */
 double hgo_f(const FmuInstance *c, const double *x);
@@ -32,6 +36,8 @@ double hgo_f(const FmuInstance *c, const double *x);
 Reference reference_get(const FmuInstance *c, const double *x);
 void reference_derivatives(const FmuInstance *c, const double *x, double *dx);
 void reference_initialize(FmuInstance *c);
+/* trajectory and prefilter exclusive, path bound inside the control limits */
+fmi2Status reference_check(FmuInstance *c);
 
 /* ---- control output ---- */
 double control_limit(const FmuInstance *c, double u);

@@ -9,12 +9,12 @@
     IN(yd, 0.0, -FMU_INF, FMU_INF, "L/min", "Reference glue flow y_d (eq. 23)") \
     BP(prefilter, 0, "Smooth the raw setpoint yd with the 3rd-order prefilter (yd derivative inputs unused)") \
     P(prefilter_bw, 5.0, 1e-6, 1e6, "1/s", "Prefilter bandwidth w: w^3 / (s + w)^3") \
-    ST(ref1, LOCAL, 0.0, "L/min", "Prefilter state: filtered reference") \
-    ST(ref2, LOCAL, 0.0, "L/min/s", "Prefilter state: its first derivative") \
-    ST(ref3, LOCAL, 0.0, "L/min/s2", "Prefilter state: its second derivative") \
-    DER(ref1, "L/min/s", "Prefilter derivative 1", NULL) \
-    DER(ref2, "L/min/s2", "Prefilter derivative 2", NULL) \
-    DER(ref3, "L/min/s3", "Prefilter derivative 3", NULL) \
+    ST(ref1, LOCAL, 0.0, "L/min", "Reference generator state (prefilter or trajectory): the reference") \
+    ST(ref2, LOCAL, 0.0, "L/min/s", "Reference generator state: its first derivative") \
+    ST(ref3, LOCAL, 0.0, "L/min/s2", "Reference generator state: its second derivative") \
+    DER(ref1, "L/min/s", "Reference generator derivative 1", NULL) \
+    DER(ref2, "L/min/s2", "Reference generator derivative 2", NULL) \
+    DER(ref3, "L/min/s3", "Reference generator derivative 3", NULL) \
     OUT(yd_f, "L/min", "Reference used by the control law (yd, or the prefilter output)", NULL)
 
 /* reference derivatives as inputs (used when the prefilter is off) */
@@ -38,6 +38,11 @@
     DER(xhat1, "L/min/s", "Observer derivative 1", NULL) \
     DER(xhat2, "L/min/s2", "Observer derivative 2", NULL) \
     DER(xhat3, "L/min/s3", "Observer derivative 3", NULL) \
+    ST(xhat4, OUTPUT, 0.0, "1", "Extended state (with eso): lumped disturbance and model error as an input " \
+       "offset, d = sigma / g with sigma = y^(3) - f(y) - g u (eq. 16: D / g)") \
+    DER(xhat4, "1/s", "Observer derivative 4 (0 without eso)", NULL) \
+    BP(eso, 0, "Extended-state observer: also estimate d (xhat4, g xhat4' = alpha4 / eps^4 (y - xhat1)), cancel it") \
+    P(alpha4, 1.0, -1e9, 1e9, "1", "Extended-state coefficient alpha_4 (with eso; (eps s + 1)^4 is alpha = 4, 6, 4, 1)") \
     P(eps, 0.01, 1e-9, 1e6, "s", "HGO time scale epsilon; h_i = alpha_i / eps^i (eq. 21)") \
     P(alpha1, 3.0, -1e9, 1e9, "1", "HGO coefficient alpha_1 (eq. 21)") \
     P(alpha2, 3.0, -1e9, 1e9, "1", "HGO coefficient alpha_2 (eq. 21)") \
@@ -51,9 +56,19 @@
     P(xhat_max2, 100.0, 1e-12, 1e12, "L/min/s", "Saturation level of xhat2 (with sat_xhat)") \
     P(xhat_max3, 1000.0, 1e-12, 1e12, "L/min/s2", "Saturation level of xhat3 (with sat_xhat)")
 
+/* feasible reference trajectory: the nominal model of eq. 15 driven to yd by a saturated state
+ * feedback (reference.c); uses the model coefficients of HGO_VARIABLES */
+#define TRAJECTORY_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    BP(trajectory, 0, "Plan a feasible near-minimum-time path to yd: the nominal model (eq. 15) under " \
+       "|u_r| <= traj_u_max; states ref1..3 = r, r', r'' (yd derivative inputs unused)") \
+    P(traj_bw, 3.0, 1e-6, 1e6, "1/s", "Path feedback: closed-loop triple pole at -traj_bw (with trajectory)") \
+    P(traj_u_max, 160.0, 1e-12, 1e12, "1", "Input bound |u_r| of the planned path (with trajectory), below u_max") \
+    OUT(u_ref, "1", "Feedforward input u_r of the planned path (with trajectory, else 0)", NULL)
+
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    TRAJECTORY_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
     CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

@@ -2,9 +2,36 @@
 #include <math.h>
 #include "controller.h"
 
+#ifdef HAS_TRAJECTORY
+/* Feasible near-minimum-time path (trajectory option): the nominal model of eq. 15/16,
+ *   r''' = f(r) + g u_r = -a0 r - a1 r' - a2 r'' + g u_r,
+ * driven to yd by the state feedback that places its poles at a triple -w (w = traj_bw),
+ *   u_r = sat(a0 yd / g + k1 (yd - r) - k2 r' - k3 r''),  |u_r| <= traj_u_max,
+ *   g k1 = w^3 - a0,  g k2 = 3 w^2 - a1,  g k3 = 3 w - a2,
+ * so the path is one the nominal plant follows exactly with an input inside the bound: with a
+ * large w the saturated feedback is near bang-bang (u_r = +bound, then a smooth approach to
+ * a0 yd / g), r, r', r'' are states and r''' is analytic, which is what the DSC needs. */
+static Reference trajectory_get(const FmuInstance *c, const double *x)
+{
+    Reference r;
+    const double w = V(traj_bw), g = V(g), yd = V(yd);
+    r.r = x[XI_ref1];
+    r.r1 = x[XI_ref2];
+    r.r2 = x[XI_ref3];
+    const double k1 = (w * w * w - V(a0)) / g, k2 = (3.0 * w * w - V(a1)) / g, k3 = (3.0 * w - V(a2)) / g;
+    r.u = clamp(V(a0) * yd / g + k1 * (yd - r.r) - k2 * r.r1 - k3 * r.r2, -V(traj_u_max), V(traj_u_max));
+    r.r3 = hgo_f(c, &x[XI_ref1]) + g * r.u;
+    return r;
+}
+#endif
+
 Reference reference_get(const FmuInstance *c, const double *x)
 {
     Reference r;
+#ifdef HAS_TRAJECTORY
+    if (V(trajectory) != 0.0) return trajectory_get(c, x);
+#endif
+    r.u = 0.0;
     if (V(prefilter) != 0.0) {              /* w^3 / (s + w)^3, states ref1..ref3 = r, r', r'' */
         const double w = V(prefilter_bw);
         r.r = x[XI_ref1];
@@ -24,9 +51,17 @@ Reference reference_get(const FmuInstance *c, const double *x)
     return r;
 }
 
+static bool reference_generated(const FmuInstance *c)
+{
+#ifdef HAS_TRAJECTORY
+    if (V(trajectory) != 0.0) return true;
+#endif
+    return V(prefilter) != 0.0;
+}
+
 void reference_derivatives(const FmuInstance *c, const double *x, double *dx)
 {
-    if (V(prefilter) != 0.0) {
+    if (reference_generated(c)) {
         Reference r = reference_get(c, x);
         dx[XI_ref1] = r.r1;
         dx[XI_ref2] = r.r2;
@@ -36,15 +71,29 @@ void reference_derivatives(const FmuInstance *c, const double *x, double *dx)
     }
 }
 
-/* the prefilter starts at rest at the first measured flow, so the reference
+/* the prefilter or path starts at rest at the first measured flow, so the reference
  * moves smoothly from where the plant is to the setpoint */
 void reference_initialize(FmuInstance *c)
 {
-    if (V(prefilter) != 0.0) {
+    if (reference_generated(c)) {
         V(ref1) = V(y);
         V(ref2) = 0.0;
         V(ref3) = 0.0;
     }
+}
+
+fmi2Status reference_check(FmuInstance *c)
+{
+#ifdef HAS_TRAJECTORY
+    if (V(trajectory) != 0.0 && V(prefilter) != 0.0)
+        return fmu_error(c, "trajectory and prefilter are both on: choose one reference generator");
+    if (V(trajectory) != 0.0 && V(limit_u) != 0.0 && !(V(traj_u_max) <= fmax(-V(u_min), V(u_max))))
+        return fmu_error(c, "traj_u_max = %g exceeds the control limits [%g, %g]: the path would be infeasible",
+                         V(traj_u_max), V(u_min), V(u_max));
+#else
+    (void)c;
+#endif
+    return fmi2OK;
 }
 
 double control_limit(const FmuInstance *c, double u)
@@ -54,7 +103,8 @@ double control_limit(const FmuInstance *c, double u)
 
 fmi2Status control_check(FmuInstance *c)
 {
+    fmi2Status st = reference_check(c);
     if (V(limit_u) != 0.0 && !(V(u_min) < V(u_max)))
-        return fmu_error(c, "u_min = %g must be below u_max = %g", V(u_min), V(u_max));
-    return fmi2OK;
+        st = fmu_error(c, "u_min = %g must be below u_max = %g", V(u_min), V(u_max));
+    return st;
 }
