@@ -1,3 +1,4 @@
+#include <math.h>
 #include <string.h>
 #include "delay.h"
 
@@ -22,8 +23,10 @@ void delay_free(DelayLine *d)
 static int grow(DelayLine *d, size_t need)
 {
     if (need <= d->cap) return 1;
+    if (need > DELAY_MAX_SAMPLES) return 0;
     size_t cap = d->cap ? 2 * d->cap : 64;
     while (cap < need) cap *= 2;
+    if (cap > DELAY_MAX_SAMPLES) cap = DELAY_MAX_SAMPLES;
     double *t = d->alloc(cap, sizeof(double)), *y = d->alloc(cap, sizeof(double));
     if (!t || !y) { d->release(t); d->release(y); return 0; }
     for (size_t i = 0; i < d->n; i++) { t[i] = d->t[AT(d, i)]; y[i] = d->y[AT(d, i)]; }
@@ -34,9 +37,18 @@ static int grow(DelayLine *d, size_t need)
 
 int delay_push(DelayLine *d, double t, double y, double span)
 {
+    if (!isfinite(t) || !isfinite(y) || !isfinite(span)) return 0;
     /* drop the oldest sample while the next one still covers t - span */
     while (d->n >= 2 && d->t[AT(d, 1)] <= t - span) { d->head = AT(d, 1); d->n--; }
     if (d->n > 0 && t <= d->t[AT(d, d->n - 1)]) {          /* same time again: replace */
+        d->y[AT(d, d->n - 1)] = y;
+        return 1;
+    }
+    /* memory bound: a last sample closer than min_dt to its predecessor is replaced, so the
+     * gaps of all but the newest sample are >= min_dt and the span holds < DELAY_MAX_SAMPLES */
+    const double min_dt = span / (DELAY_MAX_SAMPLES - 16);
+    if (d->n >= 2 && d->t[AT(d, d->n - 1)] - d->t[AT(d, d->n - 2)] < min_dt) {
+        d->t[AT(d, d->n - 1)] = t;
         d->y[AT(d, d->n - 1)] = y;
         return 1;
     }
@@ -62,6 +74,8 @@ double delay_value(const DelayLine *d, double t)
     return d->y[AT(d, lo)] + w * (d->y[AT(d, hi)] - d->y[AT(d, lo)]);
 }
 
+double delay_last_time(const DelayLine *d) { return d->n ? d->t[AT(d, d->n - 1)] : -INFINITY; }
+
 size_t delay_bytes(const DelayLine *d) { return sizeof(size_t) + 2 * d->n * sizeof(double); }
 
 void delay_write(const DelayLine *d, char *buf)
@@ -79,9 +93,17 @@ int delay_read(DelayLine *d, const char *buf, size_t size)
     size_t n;
     if (size < sizeof n) return 0;
     memcpy(&n, buf, sizeof n);
-    if (n > (size - sizeof n) / (2 * sizeof(double)) || size != sizeof n + 2 * n * sizeof(double)) return 0;
-    if (!grow(d, n)) return 0;
+    if (n > DELAY_MAX_SAMPLES || size != sizeof n + 2 * n * sizeof(double)) return 0;
     buf += sizeof n;
+    double prev = -INFINITY;
+    for (size_t i = 0; i < n; i++) {                      /* validate before touching d */
+        double t, y;
+        memcpy(&t, buf + 2 * i * sizeof(double), sizeof t);
+        memcpy(&y, buf + (2 * i + 1) * sizeof(double), sizeof y);
+        if (!isfinite(t) || !isfinite(y) || !(t > prev)) return 0;
+        prev = t;
+    }
+    if (!grow(d, n)) return 0;
     d->head = 0;
     d->n = n;
     for (size_t i = 0; i < n; i++) {

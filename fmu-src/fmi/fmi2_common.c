@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "api.h"
+#include "extra.h"
 
 /* ---- call-sequence helpers ----------------------------------------------- */
 
@@ -36,7 +37,7 @@ static void load_start_values(FmuInstance *c)
     memset(&c->d, 0, sizeof c->d);
     for (int i = 0; i < FMU_NVARS; i++) c->d.v[i] = fmu_variables[i].start;
     c->d.mode = FMU_INSTANTIATED;
-    delay_clear(&c->delay);
+    extra_reset(c);
 }
 
 /* ---- instantiation ---------------------------------------------------------- */
@@ -86,7 +87,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->type = fmuType;
     c->logging_on = loggingOn != fmi2False;
     c->categories = FMU_LOG_ALL;
-    delay_init(&c->delay, functions->allocateMemory, functions->freeMemory);
+    if (extra_create(c) != fmi2OK) {
+        fmu_error(&tmp, "fmi2Instantiate: the model's extra state could not be created");
+        extra_free(c);
+        functions->freeMemory(name);
+        functions->freeMemory(c);
+        return NULL;
+    }
     load_start_values(c);
     fmu_log(c, fmi2OK, FMU_LOG_EVENTS, "fmi2Instantiate: %s instance of %s",
             fmuType == fmi2CoSimulation ? "Co-Simulation" : "Model Exchange", MODEL_IDENTIFIER);
@@ -98,7 +105,7 @@ void fmi2FreeInstance(fmi2Component comp)
     FmuInstance *c = comp;
     if (!c || c->magic != FMU_MAGIC) return;
     fmi2CallbackFreeMemory release = c->cb.freeMemory;
-    delay_free(&c->delay);
+    extra_free(c);
     c->magic = 0;
     release(c->name);
     release(c);
@@ -135,7 +142,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
                          startTime);
     c->d.time = startTime;
     c->d.stop_defined = stopTimeDefined != fmi2False;
-    c->d.stop_time = stopTime;
+    c->d.stop_time = c->d.stop_defined ? stopTime : 0.0;   /* an undefined stopTime may be garbage */
     c->d.outputs_valid = false;
     return fmi2OK;
 }
@@ -369,15 +376,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serialized
 {
     FMU_BEGIN("fmi2DeSerializeFMUstate", FMU_STATE_MODES, FMU_ANY);
     if (!serializedState || !FMUstate) return fmu_error(c, "fmi2DeSerializeFMUstate: NULL argument");
-    /* validate by loading into a scratch copy of the instance */
-    FmuInstance *scratch = fmu_calloc(c, 1, sizeof *scratch);
-    if (!scratch) return fmu_error(c, "fmi2DeSerializeFMUstate: out of memory");
-    *scratch = *c;
-    delay_init(&scratch->delay, c->cb.allocateMemory, c->cb.freeMemory);
-    fmi2Status st = fmu_snapshot_read(scratch, serializedState, size);
-    delay_free(&scratch->delay);
-    fmu_free(c, scratch);
-    if (st != fmi2OK) return fmu_error(c, "fmi2DeSerializeFMUstate: the serialized state is invalid");
+    /* every check of fmi2SetFMUstate, without loading (the instance stays unchanged) */
+    if (fmu_snapshot_check(c, serializedState, size) != fmi2OK)
+        return fmu_error(c, "fmi2DeSerializeFMUstate: the serialized state is invalid");
     Snapshot *s = snapshot_alloc(c, size);
     if (!s) return fmu_error(c, "fmi2DeSerializeFMUstate: out of memory");
     memcpy(s->bytes, serializedState, size);

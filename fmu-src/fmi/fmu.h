@@ -8,7 +8,6 @@
 #include <stdbool.h>
 #include "fmi2Functions.h"
 #include "variables.h"
-#include "delay.h"
 
 /* Call-sequence states of the FMI 2.0 state machines (CS and ME share the bits). */
 enum {
@@ -37,7 +36,7 @@ typedef struct {
 typedef struct FmuInstance {
     unsigned magic;
     FmuData d;
-    DelayLine delay;             /* transport-delay history (heap, serialized with d) */
+    void *extra;                 /* model's extra state (MODEL_HAS_EXTRA_STATE), owned by the model */
     fmi2Type type;
     char *name;
     fmi2CallbackFunctions cb;
@@ -59,6 +58,17 @@ void model_outputs(FmuInstance *c, const double *x);
  * integration step (CS sub-step, ME completed step); returns fmi2Error
  * (after fmu_error) if the model cannot go on. */
 fmi2Status model_step_done(FmuInstance *c);
+/* Optional (a config.h defining MODEL_HAS_EXTRA_STATE): state beyond FmuData that the
+ * model keeps in c->extra (e.g. the plant's transport-delay history), saved in FMU states. */
+fmi2Status model_extra_create(FmuInstance *c);  /* at fmi2Instantiate; may allocate via fmu_calloc into c->extra */
+void model_extra_reset(FmuInstance *c);         /* fmi2Reset and instantiation: back to empty */
+void model_extra_free(FmuInstance *c);          /* fmi2FreeInstance */
+size_t model_extra_size(const FmuInstance *c);  /* bytes of its serialization */
+void model_extra_write(const FmuInstance *c, char *buf);
+/* validate and load; on failure return fmi2Error after fmu_error() and leave the model's data unchanged.
+ * The layer calls it on a scratch instance (extra from model_extra_create, d = the candidate state),
+ * so c->d is the state being restored. */
+fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size);
 
 /* ---- services of the layer ----------------------------------------------- */
 enum { FMU_LOG_EVENTS = 1, FMU_LOG_WARNING = 2, FMU_LOG_DISCARD = 4, FMU_LOG_ERROR = 8,
@@ -89,7 +99,11 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double h);
 /* FMU state snapshots: a snapshot is its own serialization (one byte blob). */
 size_t fmu_snapshot_size(const FmuInstance *c);
 void fmu_snapshot_write(const FmuInstance *c, char *buf);
+/* Validate everything (header, integrity hash, every value, model invariants, extra state)
+ * on a scratch instance first; load into c only if all passed, else fmi2Error and c unchanged
+ * apart from its error state. fmu_snapshot_check: the same validation, never loading. */
 fmi2Status fmu_snapshot_read(FmuInstance *c, const char *buf, size_t size);
+fmi2Status fmu_snapshot_check(FmuInstance *c, const char *buf, size_t size);
 
 void *fmu_calloc(const FmuInstance *c, size_t n, size_t size);
 void fmu_free(const FmuInstance *c, void *p);

@@ -21,6 +21,7 @@
 #define MODEL_STOP_TIME 10.0
 #define MODEL_STEP_SIZE 1e-3
 #define MODEL_HAS_STEP_DONE 1     /* records the flow history of the dead time */
+#define MODEL_HAS_EXTRA_STATE 1   /* the dead-time history (plant_extra.c) */
 
 enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
 

@@ -1,6 +1,6 @@
 /* Equations of the glue-dosing plant (paper section 2). */
 #include <math.h>
-#include "fmu.h"
+#include "plant.h"
 #include "noise.h"
 
 #define V(id) (c->d.v[VR_##id])
@@ -45,8 +45,8 @@ fmi2Status model_check(FmuInstance *c)
 
 void model_initialize(FmuInstance *c)
 {
-    delay_clear(&c->delay);
-    delay_push(&c->delay, c->d.time, V(x1), V(dead_time));      /* history before t0: the initial flow */
+    delay_clear(plant_delay(c));
+    delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time));      /* history before t0: the initial flow */
 }
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
@@ -69,7 +69,7 @@ void model_outputs(FmuInstance *c, const double *x)
     double dspeed = (V(K_d) * x[XI_converter_freq] - x[XI_motor_speed]) / V(T_d);
     V(x2) = (V(K_b) * x[XI_motor_speed] - x[XI_x1]) / V(T_b);
     V(x3) = (V(K_b) * dspeed - V(x2)) / V(T_b);
-    V(y) = (V(dead_time) > 0.0 && c->delay.n > 0) ? delay_value(&c->delay, t - V(dead_time)) : x[XI_x1];
+    V(y) = (V(dead_time) > 0.0 && plant_delay(c)->n > 0) ? delay_value(plant_delay(c), t - V(dead_time)) : x[XI_x1];
     V(y_meas) = V(y);
     if (V(noise_sd) > 0.0)
         V(y_meas) += V(noise_sd) * noise_normal((uint64_t)V(noise_seed), noise_index(t, V(noise_period)));
@@ -78,7 +78,7 @@ void model_outputs(FmuInstance *c, const double *x)
 
 fmi2Status model_step_done(FmuInstance *c)
 {
-    if (V(dead_time) > 0.0 && !delay_push(&c->delay, c->d.time, V(x1), V(dead_time)))
+    if (V(dead_time) > 0.0 && !delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time)))
         return fmu_error(c, "dead time history: out of memory");
     return fmi2OK;
 }
