@@ -115,6 +115,23 @@ def cmd_sweep(a: argparse.Namespace) -> None:
           f"{100 * s['share_meeting_claims']:.1f} %  ({a.out}/summary.md)")
 
 
+def cmd_tune(a: argparse.Namespace) -> None:
+    import shlex
+    from .tune import run_tune
+    from .tune.spec import from_strings
+    spec = from_strings(a.gain, a.box, a.max, a.noise_seeds, a.seed_param, a.objective, a.interior, a.seed,
+                        a.maxiter, a.popsize)
+    command = "python -m harness " + shlex.join(sys.argv[1:] if a.argv is None else a.argv)
+    s = run_tune(a.scenario, a.out, spec, variant=a.variant, name=a.name, overrides=a.set, scheduler=a.scheduler,
+                 workers=a.workers, max_evals=a.max_evals, quiet=a.quiet, command=command)
+    if s["stopped"]:
+        print(f"stopped after {s['new_evaluations']} new candidates ({s['n_evaluations']} in {a.out}); "
+              "run the same command again to resume")
+    else:
+        print(f"best cost {s['cost']:.4g} ({'feasible' if s['feasible'] else 'violates limits'}): "
+              + ", ".join(f"{k} = {v:g}" for k, v in s["gains"].items()) + f"  ({a.out}/report.md)")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input or a failed run)."""
     p = _Parser(prog="python -m harness", description="Co-simulate FMI 2.0 Co-Simulation FMUs with fmpy.")
@@ -159,6 +176,28 @@ def main(argv: list[str] | None = None) -> int:
     w.add_argument("--stop-after", type=int, metavar="N", help="run at most N more runs, then stop")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(fn=cmd_sweep)
+    t = sub.add_parser("tune", help="tune controller gains against the worst case over an uncertainty box")
+    t.add_argument("scenario")
+    t.add_argument("--out", required=True, help="output folder (resumes a tuning already there)")
+    t.add_argument("--variant", help="the scenario variant to start from (needed if it has variants)")
+    t.add_argument("--name", help="name of the tuned variant written to best_variant.toml")
+    t.add_argument("--gain", action="append", default=[], metavar="INSTANCE.PARAM=LOW:HIGH[:log]")
+    t.add_argument("--box", action="append", default=[], metavar="INSTANCE.PARAM=LOW:HIGH",
+                   help="uncertainty axis as factors of the nominal value (corners + interior points)")
+    t.add_argument("--interior", type=int, default=4, help="random interior points of the box (default 4)")
+    t.add_argument("--noise-seeds", default="1,2", help="sensor-noise seeds per box point (default 1,2)")
+    t.add_argument("--seed-param", default="plant.noise_seed", help="parameter the noise seeds set")
+    t.add_argument("--objective", default="settling_time", help="metric whose worst case is minimised")
+    t.add_argument("--max", action="append", default=[], metavar="METRIC=LIMIT", help="worst-case constraint")
+    t.add_argument("--seed", type=int, default=1, help="seed of the optimizer and the interior points")
+    t.add_argument("--maxiter", type=int, default=10, help="differential-evolution generations")
+    t.add_argument("--popsize", type=int, default=5, help="population size per searched gain")
+    t.add_argument("--max-evals", type=int, help="score at most N new candidates, then stop (resumable)")
+    t.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    t.add_argument("--workers", type=int, default=1, help="workers of the local cluster (default 1)")
+    t.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    t.add_argument("--quiet", action="store_true", help="no progress lines")
+    t.set_defaults(fn=cmd_tune, argv=argv)
     a = p.parse_args(argv)
     try:
         a.fn(a)

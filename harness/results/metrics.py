@@ -38,12 +38,14 @@ def step_metrics(t: np.ndarray, y: np.ndarray, y0: float, y_final: float, band: 
 
 
 def error_metrics(t: np.ndarray, y: np.ndarray, yd: np.ndarray, tail: float = 2.0) -> dict[str, float]:
-    """Integral error criteria and steady-state error (mean |e| over the last `tail` seconds)."""
+    """Integral error criteria, steady-state error `sse` (mean |e| over the last `tail` seconds) and the
+    dosing `offset` (|mean e| over the same tail: the bias that noise does not average out)."""
     e = yd - y
     te = t - t[0]
     last = t >= t[-1] - tail
     return {
         "sse": float(np.mean(np.abs(e[last]))),
+        "offset": float(abs(np.mean(e[last]))),
         "iae": float(np.trapezoid(np.abs(e), t)),
         "ise": float(np.trapezoid(e * e, t)),
         "itae": float(np.trapezoid(te * np.abs(e), t)),

@@ -14,8 +14,8 @@ from ..files import write_atomic
 from ..master import RunResult
 from .metrics import effort_metrics, error_metrics, observer_metrics, step_metrics
 
-METRIC_KEYS = ("rise_time", "settling_time", "overshoot", "sse", "iae", "ise", "itae", "peak_u", "tv_u",
-               "hgo_rms_x2", "hgo_rms_x3", "diverged_at")
+METRIC_KEYS = ("rise_time", "settling_time", "overshoot", "sse", "offset", "iae", "ise", "itae", "peak_u",
+               "tv_u", "hgo_rms_x2", "hgo_rms_x3", "diverged_at")
 
 
 def _column(r: RunResult, role: str) -> np.ndarray | None:
@@ -59,7 +59,7 @@ def compute_metrics(r: RunResult) -> dict[str, Any]:
     m.update(observer_metrics(t, true, est))
     if "diverged_at" in r.meta:
         m["diverged_at"] = r.meta["diverged_at"]
-        for k in ("rise_time", "settling_time", "overshoot", "sse"):
+        for k in ("rise_time", "settling_time", "overshoot", "sse", "offset"):
             m[k] = float("nan")                  # not reached: the run diverged
     return m
 

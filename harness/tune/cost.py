@@ -1,0 +1,41 @@
+"""The score of a candidate: worst case over the box of the objective, plus constraint penalties."""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+FAILED = 1e6            # a candidate with a failed or diverged run
+PENALTY = 20.0          # score per 100 % violation of a worst-case limit
+
+
+def worst(rows: list[dict], metric: str) -> tuple[float, int]:
+    """(worst value, row index) of a metric over the runs; nan counts as infinitely bad."""
+    best_i, best_v = 0, -math.inf
+    for i, r in enumerate(rows):
+        v = r["metrics"].get(metric)
+        v = math.inf if v is None or not math.isfinite(v) else float(v)
+        if v > best_v:
+            best_i, best_v = i, v
+    return best_v, best_i
+
+
+def score(rows: list[dict], objective: str, limits: dict[str, float]) -> dict[str, Any]:
+    """{'cost', 'worst': {metric: value}, 'feasible'} of a candidate's runs."""
+    bad = [r for r in rows if r["status"] != "ok"]
+    out: dict[str, Any] = {"worst": {}, "feasible": not bad}
+    if bad:
+        out["cost"] = FAILED
+        out["reason"] = f"run {bad[0]['index']}: {bad[0]['status']}: {bad[0]['reason']}"
+        return out
+    obj, _ = worst(rows, objective)
+    out["worst"][objective] = obj
+    cost = obj if math.isfinite(obj) else FAILED / 10
+    for metric, limit in limits.items():
+        v, _ = worst(rows, metric)
+        out["worst"][metric] = v
+        excess = max(0.0, v / limit - 1.0) if math.isfinite(v) else 100.0
+        if excess > 0:
+            out["feasible"] = False
+        cost += PENALTY * excess
+    out["cost"] = cost
+    return out

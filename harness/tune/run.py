@@ -1,0 +1,159 @@
+"""Run (or resume) a tuning: differential evolution over the gains, candidates scored on Dask."""
+from __future__ import annotations
+
+import hashlib
+import sys
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+from scipy.optimize import differential_evolution
+
+from ..errors import RunError, ScenarioError
+from ..fmu import Pool
+from ..master import resolve
+from ..scenario import apply_overrides, build, load_raw
+from ..sweep.cluster import connect
+from ..sweep.worker import run_batch, warm_up
+from . import journal, output
+from .cost import score
+from .spec import TuneSpec
+from .variant import select_variant
+
+KEPT_METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u", "rise_time", "iae", "tv_u")
+
+
+class _Budget(Exception):
+    """--max-evals reached: the journal holds everything scored so far."""
+
+
+def _check(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
+    """Every gain, box axis and the seed parameter is a parameter of an instance; fill spec.base."""
+    names = [g.name for g in spec.gains] + list(spec.box) + [spec.seed_param]
+    for qualified in names:
+        inst, var = qualified.split(".", 1)
+        if inst not in sc.fmus:
+            raise ScenarioError(f"{where}: '{qualified}': no FMU instance named '{inst}'")
+        v = pool.unpacked(sc.fmus[inst].path).variable(var, f"{where}: '{qualified}'")
+        if v.causality != "parameter":
+            raise ScenarioError(f"{where}: '{qualified}' is a {v.causality} variable, not a parameter")
+        if qualified in spec.box:
+            value = sc.fmus[inst].parameters.get(var, v.start)
+            spec.base[qualified] = float(value)
+            if spec.base[qualified] == 0.0:
+                raise ScenarioError(f"{where}: box axis '{qualified}' has nominal value 0: factors cannot move it")
+
+
+def _compact(row: dict, point: dict[str, float], seed: int, spec: TuneSpec) -> dict:
+    keep = set(KEPT_METRICS) | set(spec.limits) | {spec.objective}
+    return {"point": spec.factors(point), "seed": seed, "status": row["status"], "reason": row["reason"],
+            "metrics": {k: v for k, v in row["metrics"].items() if k in keep}}
+
+
+def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | None = None,
+             name: str | None = None, overrides: list[str] | None = None, scheduler: str | None = None,
+             workers: int | None = 1, max_evals: int | None = None, quiet: bool = False,
+             command: str = "") -> dict[str, Any]:
+    """Tune `spec.gains` of a scenario (variant) against the worst case over `spec.box`; write the best
+    gains as a scenario variant named `name` into `out`. Returns the result summary."""
+    path, out = Path(path), Path(out)
+    where = str(path) + (f" (variant {variant})" if variant else "")
+    table = select_variant(load_raw(path), variant, str(path))
+    table = apply_overrides({k: v for k, v in table.items() if k != "sweep"}, overrides or [])
+    run_name = str(table.get("name", path.stem))
+    sc = build(table, run_name, path.parent, where)
+    pool = Pool()
+    try:
+        resolve(sc, pool)
+        _check(sc, spec, pool, where)
+    finally:
+        pool.close()
+    fmus = {inst: (s.path.name, s.path.read_bytes()) for inst, s in sc.fmus.items()}
+    hashes = {inst: hashlib.sha256(blob).hexdigest() for inst, (_, blob) in fmus.items()}
+    fingerprint = spec.fingerprint([_without_gains(table, spec), hashes])
+    journal.claim(out, fingerprint, {"scenario": str(path), "variant": variant, "spec": spec.__dict__})
+    records = journal.read(out)
+    points = spec.points()
+    runs = [(p, s) for p in points for s in spec.seeds]
+    base_dir = str(path.parent.resolve())
+    state: dict[str, Any] = {"new": 0, "client": None, "cluster": None, "files": None, "generation": 0}
+
+    def gains_of(z: np.ndarray) -> dict[str, float]:
+        return {g.name: g.value(float(zi)) for g, zi in zip(spec.gains, z)}
+
+    def client():
+        if state["client"] is None:
+            state["client"], state["cluster"] = connect(scheduler, workers)
+            state["client"].run(warm_up)
+            state["files"] = state["client"].scatter(fmus, broadcast=True)
+        return state["client"]
+
+    def evaluate(zs: list[np.ndarray]) -> None:
+        todo, seen = [], set()
+        for z in zs:
+            g = gains_of(z)
+            k = journal.key(g)
+            if k not in records and k not in seen:
+                seen.add(k)
+                todo.append(g)
+        stop = max_evals is not None and state["new"] + len(todo) > max_evals
+        if stop:
+            todo = todo[:max(0, max_evals - state["new"])]
+        if todo:
+            cl = client()
+            futures = [cl.submit(run_batch, table, run_name, base_dir, state["files"],
+                                 [(i, {**g, **p, spec.seed_param: s}) for i, (p, s) in enumerate(runs)], pure=False)
+                       for g in todo]
+            new = []
+            for g, fut in zip(todo, futures):
+                rows = [_compact(r, runs[r["index"]][0], runs[r["index"]][1], spec) for r in fut.result()]
+                new.append({"gains": g, **score(rows, spec.objective, spec.limits), "rows": rows})
+            journal.append(out, new)
+            records.update({journal.key(r["gains"]): r for r in new})
+            state["new"] += len(new)
+        if stop:
+            raise _Budget()
+
+    def objective(z: np.ndarray) -> float:
+        return float(records[journal.key(gains_of(z))]["cost"])
+
+    def mapper(func: Callable[[np.ndarray], float], zs: Iterable[np.ndarray]) -> list[float]:
+        zs = list(zs)
+        evaluate(zs)
+        return [func(z) for z in zs]
+
+    def progress(intermediate_result: Any) -> None:
+        state["generation"] += 1
+        if not quiet:
+            print(f"tune: generation {state['generation']}/{spec.maxiter}: best cost "
+                  f"{intermediate_result.fun:.4g}, {len(records)} candidates scored", file=sys.stderr)
+
+    bounds = [g.bounds() for g in spec.gains]
+    try:
+        res = differential_evolution(objective, bounds, seed=spec.seed, maxiter=spec.maxiter,
+                                     popsize=spec.popsize, workers=mapper, updating="deferred", polish=False,
+                                     init="latinhypercube", callback=progress)
+    except _Budget:
+        return {"stopped": True, "n_evaluations": len(records), "new_evaluations": state["new"]}
+    finally:
+        if state["client"] is not None:
+            state["client"].close()
+            if state["cluster"] is not None:
+                state["cluster"].close()
+    best = records[journal.key(gains_of(res.x))]
+    if best["cost"] >= 1e5:
+        raise RunError(f"tune: no candidate ran without failure; best: {best.get('reason', '')}")
+    output.write(out, name or f"{run_name}_tuned", spec, table, best, len(records), command)
+    return {"stopped": False, "gains": best["gains"], "cost": best["cost"], "feasible": best["feasible"],
+            "worst": best["worst"], "n_evaluations": len(records), "new_evaluations": state["new"]}
+
+
+def _without_gains(table: dict, spec: TuneSpec) -> dict:
+    """The scenario table without the values of the searched gains (they do not change the result, so a
+    scenario that already ships tuned gains reproduces the same tuning)."""
+    out = {**table, "fmus": {inst: {**f, "parameters": dict(f.get("parameters", {}))}
+                             for inst, f in table["fmus"].items()}}
+    for g in spec.gains:
+        inst, var = g.name.split(".", 1)
+        out["fmus"][inst]["parameters"].pop(var, None)
+    return out
