@@ -2,16 +2,18 @@
  * z2 = x2 - x2bar, z3 = x3 - x3bar and V = (z1^2 + z2^2 + z3^2)/2 the law
  * below gives V' = -c1 z1^2 - c2 z2^2 - c3 z3^2 + z3 (D - eta sgn z3). The
  * virtual-control derivatives are analytic (x2' = x3 on the estimates), which
- * is what dynamic surface control replaces by filters. */
+ * is what dynamic surface control replaces by filters. Options as HgoSmcDsc:
+ * eso (cancel the estimated input disturbance), predictor (dead time). */
 #include "smc.h"
 
-typedef struct { double z1, z2, z3, x2bar, x3bar, u; Reference ref; } Law;
+typedef struct { double z1, z2, z3, x2bar, x3bar, u, d_hat; Reference ref; } Law;
 
-static Law control_law(const FmuInstance *c, const double *x)
+static Law control_law(const FmuInstance *c, double t, const double *x)
 {
     Law l;
     double xs[4];
-    hgo_estimates(c, &x[XI_xhat1], xs);
+    predictor_estimates(c, t, x, xs);
+    l.d_hat = xs[3];
     const Reference r = l.ref = reference_get(c, x);
     l.z1 = xs[0] - r.r;
     l.x2bar = -V(c1) * l.z1 + r.r1;
@@ -22,29 +24,35 @@ static Law control_law(const FmuInstance *c, const double *x)
     l.z3 = xs[2] - l.x3bar;
     const double dx3bar = -(xs[1] - r.r1) - V(c2) * (xs[2] - dx2bar) + ddx2bar;
     const double u = (-l.z2 - V(c3) * l.z3 - hgo_f(c, xs) + dx3bar - V(eta) * smc_switching(c, l.z3)) / V(g)
-                   - xs[3];                                  /* eso: cancel the estimated input disturbance */
+                     - l.d_hat;                               /* eso: cancel the estimated input disturbance */
     l.u = control_limit(c, u);
     return l;
 }
 
 fmi2Status model_check(FmuInstance *c)
 {
-    fmi2Status a = hgo_check(c), b = control_check(c);
-    return a != fmi2OK ? a : b;
+    fmi2Status a = hgo_check(c), b = control_check(c), p = predictor_check(c);
+    return a != fmi2OK ? a : (b != fmi2OK ? b : p);
 }
 
-void model_initialize(FmuInstance *c) { reference_initialize(c); }
+void model_initialize(FmuInstance *c)
+{
+    predictor_initialize(c);
+    reference_initialize(c);
+}
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
-    (void)t;
-    hgo_derivatives(c, &x[XI_xhat1], hgo_input(c, control_law(c, x).u), &dx[XI_xhat1]);
+    Law l = control_law(c, t, x);
+    const double u = hgo_input(c, l.u);
+    hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
+    predictor_derivatives(c, x, u, l.d_hat, dx);
     reference_derivatives(c, x, dx);
 }
 
 void model_outputs(FmuInstance *c, const double *x)
 {
-    Law l = control_law(c, x);
+    Law l = control_law(c, c->d.time, x);
     V(u) = l.u;
     V(z1) = l.z1;
     V(z2) = l.z2;

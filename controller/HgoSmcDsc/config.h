@@ -13,6 +13,8 @@
 #define MODEL_STEP_SIZE 1e-4
 #define HAS_REFERENCE_DERIVATIVES 1
 #define HAS_TRAJECTORY 1
+#define MODEL_HAS_EXTRA_STATE 1    /* the predictor's input and model history (predictor.c) */
+#define MODEL_HAS_STEP_DONE 1      /* records that history */
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

@@ -1,15 +1,17 @@
 /* Sliding-mode dynamic surface control law, paper section 3.2 (eqs. 23-35),
- * on the estimates of the high-gain observer (section 3.1). */
+ * on the estimates of the high-gain observer (section 3.1), optionally extended
+ * (eso: the estimated input disturbance is cancelled) and predicted over a dead time. */
 #include "smc.h"
 
 /* everything the law computes from the states x and the held inputs */
-typedef struct { double x2bar, dx2d, x3bar, dx3d, z1, z2, z3, u_law, u; Reference ref; } Law;
+typedef struct { double x2bar, dx2d, x3bar, dx3d, z1, z2, z3, u_law, u, d_hat; Reference ref; } Law;
 
-static Law control_law(const FmuInstance *c, const double *x)
+static Law control_law(const FmuInstance *c, double t, const double *x)
 {
     Law l;
     double xs[4];
-    hgo_estimates(c, &x[XI_xhat1], xs);
+    predictor_estimates(c, t, x, xs);
+    l.d_hat = xs[3];
     l.ref = reference_get(c, x);
     l.z1 = xs[0] - l.ref.r;                                   /* eq. 23 */
     l.x2bar = -V(c1) * l.z1 + l.ref.r1;                       /* eq. 25 */
@@ -19,34 +21,36 @@ static Law control_law(const FmuInstance *c, const double *x)
     l.dx3d = (l.x3bar - x[XI_x3d]) / V(tau3);                 /* eq. 31 */
     l.z3 = xs[2] - x[XI_x3d];                                 /* eq. 33 */
     l.u_law = (-V(c3) * l.z3 - hgo_f(c, xs) + l.dx3d - V(eta) * smc_switching(c, l.z3)) / V(g)   /* eq. 35 */
-                - xs[3];                                  /* eso: cancel the estimated input disturbance */
+              - l.d_hat;                                      /* eso: cancel the estimated input disturbance */
     l.u = control_limit(c, l.u_law);
     return l;
 }
 
 fmi2Status model_check(FmuInstance *c)
 {
-    fmi2Status a = hgo_check(c), b = control_check(c);
-    return a != fmi2OK ? a : b;
+    fmi2Status a = hgo_check(c), b = control_check(c), p = predictor_check(c);
+    return a != fmi2OK ? a : (b != fmi2OK ? b : p);
 }
 
 void model_initialize(FmuInstance *c)
 {
+    predictor_initialize(c);
     reference_initialize(c);
     if (V(filter_init_consistent) != 0.0) {       /* eqs. 27, 32 at the first sample */
         double x[FMU_NX];
         fmu_get_states(c, x);
-        x[XI_x2d] = control_law(c, x).x2bar;       /* then x2d' = 0 and x3bar = -c2 z2 */
-        x[XI_x3d] = control_law(c, x).x3bar;
+        x[XI_x2d] = control_law(c, c->d.time, x).x2bar;       /* then x2d' = 0 and x3bar = -c2 z2 */
+        x[XI_x3d] = control_law(c, c->d.time, x).x3bar;
         fmu_set_states(c, x);
     }
 }
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
-    (void)t;
-    Law l = control_law(c, x);
-    hgo_derivatives(c, &x[XI_xhat1], hgo_input(c, l.u), &dx[XI_xhat1]);
+    Law l = control_law(c, t, x);
+    const double u = hgo_input(c, l.u);
+    hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
+    predictor_derivatives(c, x, u, l.d_hat, dx);
     dx[XI_x2d] = l.dx2d;
     dx[XI_x3d] = l.dx3d;
     reference_derivatives(c, x, dx);
@@ -54,7 +58,7 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 
 void model_outputs(FmuInstance *c, const double *x)
 {
-    Law l = control_law(c, x);
+    Law l = control_law(c, c->d.time, x);
     V(u) = l.u;
     V(x2bar) = l.x2bar;
     V(x3bar) = l.x3bar;

@@ -39,6 +39,17 @@ void reference_initialize(FmuInstance *c);
 /* trajectory and prefilter exclusive, path bound inside the control limits */
 fmi2Status reference_check(FmuInstance *c);
 
+/* ---- dead-time predictor (predictor.c) ---- */
+bool predictor_on(const FmuInstance *c);
+fmi2Status predictor_check(FmuInstance *c);
+void predictor_initialize(FmuInstance *c);
+/* the u the observer is fed: u(t - dead_time) from the history with the predictor, else u_now */
+double predictor_observer_input(const FmuInstance *c, double t, double u_now);
+/* the estimates the law uses: hgo_estimates, with the predictor xm(t) + xhat - xm(t - dead_time) */
+void predictor_estimates(const FmuInstance *c, double t, const double *x, double *xs);
+/* dx[XI_xm1..3] of the delay-free nominal model on the applied u and the disturbance estimate */
+void predictor_derivatives(const FmuInstance *c, const double *x, double u, double d_hat, double *dx);
+
 /* ---- control output ---- */
 double control_limit(const FmuInstance *c, double u);
 fmi2Status control_check(FmuInstance *c);

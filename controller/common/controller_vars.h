@@ -65,10 +65,23 @@
     P(traj_u_max, 160.0, 1e-12, 1e12, "1", "Input bound |u_r| of the planned path (with trajectory), below u_max") \
     OUT(u_ref, "1", "Feedforward input u_r of the planned path (with trajectory, else 0)", NULL)
 
+/* dead-time compensation (predictor.c): Smith-type predictor around the observer */
+#define PREDICTOR_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    BP(predictor, 0, "Dead-time compensation (Co-Simulation): the observer estimates the delayed state from " \
+       "u(t - dead_time); the law uses xm(t) + xhat - xm(t - dead_time) with the delay-free nominal model xm") \
+    P(dead_time, 0.0, 0.0, 1e3, "s", "Dead time of the measured flow that the predictor compensates (eq. 14: 2.65 s)") \
+    ST(xm1, LOCAL, 0.0, "L/min", "Predictor: delay-free nominal model (eq. 15), flow; starts at the observer estimate") \
+    ST(xm2, LOCAL, 0.0, "L/min/s", "Predictor: delay-free nominal model, first derivative") \
+    ST(xm3, LOCAL, 0.0, "L/min/s2", "Predictor: delay-free nominal model, second derivative") \
+    DER(xm1, "L/min/s", "Predictor model derivative 1 (0 without predictor)", NULL) \
+    DER(xm2, "L/min/s2", "Predictor model derivative 2 (0 without predictor)", NULL) \
+    DER(xm3, "L/min/s3", "Predictor model derivative 3 (0 without predictor)", NULL)
+
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     TRAJECTORY_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    PREDICTOR_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     REFERENCE_DERIVATIVE_INPUTS(P, IP, BP, IN, OUT, ST, DER) \
     CONTROL_OUTPUT_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     HGO_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

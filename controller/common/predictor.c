@@ -1,0 +1,168 @@
+/* Dead-time compensation: a Smith-type predictor around the high-gain observer.
+ *
+ * The plant measures y(t) = x1(t - L) (eq. 14's transport delay L = dead_time). The observer is fed
+ * the input that acted on the measured flow, u(t - L), so it estimates the delayed state x(t - L)
+ * (and, with eso, the delayed input disturbance d). A delay-free copy of the nominal model (eq. 15),
+ *   xm' = [xm2, xm3, f(xm) + g (u + d_hat)],
+ * runs on the applied input, and the law acts on the prediction
+ *   x_p(t) = xm(t) + (xhat(t) - xm(t - L)),
+ * i.e. the model's delay-free state corrected by what the observer sees that the model does not
+ * (model error, disturbance, initial mismatch). For the nominal plant started at the model's state,
+ * xhat(t) = xm(t - L) and x_p = x(t): the loop behaves as the delay-free loop, shifted by L.
+ *
+ * The past inputs and model states live in four delay lines of the layer (fmu-src/fmi/delay.h) held in
+ * c->extra, saved in FMU states through the extra-state hooks. */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+#include "controller.h"
+#include "delay.h"
+
+enum { NLINES = 4 };                        /* u, xm1, xm2, xm3 */
+typedef struct { DelayLine line[NLINES]; } PredictorExtra;
+
+static DelayLine *line(FmuInstance *c, int i) { return &((PredictorExtra *)c->extra)->line[i]; }
+static const DelayLine *cline(const FmuInstance *c, int i) { return &((const PredictorExtra *)c->extra)->line[i]; }
+
+bool predictor_on(const FmuInstance *c) { return V(predictor) != 0.0 && V(dead_time) > 0.0; }
+
+fmi2Status predictor_check(FmuInstance *c)
+{
+    if (V(predictor) != 0.0 && c->type == fmi2ModelExchange)
+        return fmu_error(c, "predictor: the dead-time compensation is available in Co-Simulation only");
+    return fmi2OK;
+}
+
+static const int XM_VR[3] = { VR_xm1, VR_xm2, VR_xm3 };
+typedef char predictor_states_are_consecutive[(XI_xm2 == XI_xm1 + 1 && XI_xm3 == XI_xm1 + 2) ? 1 : -1];
+
+/* end of an accepted integration step: append the applied input and the model state */
+fmi2Status model_step_done(FmuInstance *c)
+{
+    if (!predictor_on(c)) return fmi2OK;
+    const double t = c->d.time, span = V(dead_time) + 2.0 * V(solver_step);
+    DelayLine *u = line(c, 0);
+    /* u is held over each communication step: mark the jump just after the last sample, so the
+     * interpolated history is the piecewise-constant input the plant received */
+    const double last = delay_last_time(u);
+    int ok = 1;
+    if (u->n > 0 && t > last && delay_value(u, last) != V(u)) {
+        /* wider than the delay line's merging distance span / DELAY_MAX_SAMPLES, well inside the step */
+        const double gap = fmin(0.5 * (t - last), fmax(1e-4 * (t - last), 4.0 * span / DELAY_MAX_SAMPLES));
+        ok = delay_push(u, last + gap, V(u), span);
+    }
+    ok = ok && delay_push(u, t, V(u), span);
+    for (int i = 0; i < 3; i++) ok = ok && delay_push(line(c, i + 1), t, c->d.v[XM_VR[i]], span);
+    return ok ? fmi2OK : fmu_error(c, "predictor: history out of memory or not finite at t = %g", t);
+}
+
+/* after model_check: the model starts at the observer's estimate, the past input is the one that
+ * holds the estimated flow at rest (f(xhat1, 0, 0) + g u = 0) */
+void predictor_initialize(FmuInstance *c)
+{
+    for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
+    if (!predictor_on(c)) return;
+    const double t = c->d.time, span = V(dead_time) + 2.0 * V(solver_step);
+    V(xm1) = V(xhat1);
+    V(xm2) = V(xhat2);
+    V(xm3) = V(xhat3);
+    delay_push(line(c, 0), t, V(a0) * V(xhat1) / V(g), span);
+    for (int i = 0; i < 3; i++) delay_push(line(c, i + 1), t, c->d.v[XM_VR[i]], span);
+}
+
+double predictor_observer_input(const FmuInstance *c, double t, double u_now)
+{
+    return predictor_on(c) ? delay_value(cline(c, 0), t - V(dead_time)) : u_now;
+}
+
+void predictor_estimates(const FmuInstance *c, double t, const double *x, double *xs)
+{
+    hgo_estimates(c, &x[XI_xhat1], xs);
+    if (!predictor_on(c)) return;
+    const double past = t - V(dead_time);
+    for (int i = 0; i < 3; i++) xs[i] += x[XI_xm1 + i] - delay_value(cline(c, i + 1), past);
+}
+
+void predictor_derivatives(const FmuInstance *c, const double *x, double u, double d_hat, double *dx)
+{
+    if (!predictor_on(c)) {
+        dx[XI_xm1] = dx[XI_xm2] = dx[XI_xm3] = 0.0;
+        return;
+    }
+    dx[XI_xm1] = x[XI_xm2];
+    dx[XI_xm2] = x[XI_xm3];
+    dx[XI_xm3] = hgo_f(c, &x[XI_xm1]) + V(g) * (u + d_hat);
+}
+
+/* ---- extra-state hooks (fmu.h): the four histories ---------------------------------------- */
+fmi2Status model_extra_create(FmuInstance *c)
+{
+    PredictorExtra *e = fmu_calloc(c, 1, sizeof *e);
+    c->extra = e;
+    if (!e) return fmi2Error;
+    for (int i = 0; i < NLINES; i++) delay_init(&e->line[i], c->cb.allocateMemory, c->cb.freeMemory);
+    return fmi2OK;
+}
+
+void model_extra_reset(FmuInstance *c)
+{
+    for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
+}
+
+void model_extra_free(FmuInstance *c)
+{
+    if (!c->extra) return;
+    for (int i = 0; i < NLINES; i++) delay_free(line(c, i));
+    fmu_free(c, c->extra);
+    c->extra = NULL;
+}
+
+/* layout: NLINES x (uint64 byte count, delay_write bytes) */
+size_t model_extra_size(const FmuInstance *c)
+{
+    size_t n = 0;
+    for (int i = 0; i < NLINES; i++) n += sizeof(uint64_t) + delay_bytes(cline(c, i));
+    return n;
+}
+
+void model_extra_write(const FmuInstance *c, char *buf)
+{
+    for (int i = 0; i < NLINES; i++) {
+        const uint64_t n = delay_bytes(cline(c, i));
+        memcpy(buf, &n, sizeof n);
+        delay_write(cline(c, i), buf + sizeof n);
+        buf += sizeof n + n;
+    }
+}
+
+/* all four histories are decoded into fresh lines first; the instance's lines are replaced only if
+ * every one is well formed (delay_read's checks) and none reaches past the state's time */
+fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
+{
+    DelayLine probe[NLINES];
+    const char *what = NULL;
+    size_t at = 0;
+    for (int i = 0; i < NLINES; i++) delay_init(&probe[i], c->cb.allocateMemory, c->cb.freeMemory);
+    for (int i = 0; i < NLINES && !what; i++) {
+        uint64_t n;
+        if (size - at < sizeof n) { what = "truncated"; break; }
+        memcpy(&n, buf + at, sizeof n);
+        at += sizeof n;
+        if (n > size - at) { what = "truncated"; break; }
+        if (!delay_read(&probe[i], buf + at, (size_t)n)) what = "malformed";
+        else if (c->d.mode != FMU_ERROR && probe[i].n > 0 &&
+                 delay_last_time(&probe[i]) > c->d.time + 1e-9 * (1.0 + fabs(c->d.time)))
+            what = "reaching past the state's time";
+        at += (size_t)n;
+    }
+    if (!what && at != size) what = "of the wrong size";
+    if (what) {
+        for (int i = 0; i < NLINES; i++) delay_free(&probe[i]);
+        return fmu_error(c, "FMU state: predictor history %s", what);
+    }
+    for (int i = 0; i < NLINES; i++) {
+        delay_free(line(c, i));
+        *line(c, i) = probe[i];
+    }
+    return fmi2OK;
+}
