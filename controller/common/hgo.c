@@ -5,11 +5,14 @@
  * Extended-state option (eso): the model of eq. 16 is written y''' = f(y) + g (u + d)
  * with the lumped input disturbance d = sigma / g (D / g of eq. 16 plus every model
  * error), and d is a fourth observer state driven like the others:
- *   xhat3' = f(xhat) + g (u + xhat4) + h3 e,   g xhat4' = h4 e,   h4 = alpha4 / eps^4.
- * For constant d and the nominal f the error x - xhat obeys
- *   e' = [[-h1,1,0,0],[-h2,0,1,0],[-h3-a0,-a1,-a2,1],[-h4,0,0,0]] e   (g e4 = sigma - g xhat4),
- * whose characteristic polynomial for a0 = a1 = a2 = 0 is s^4 + h1 s^3 + h2 s^2 + h3 s + h4;
- * alpha = (4, 6, 4, 1) makes it (eps s + 1)^4. */
+ *   xhat1' = xhat2 + h1 e,  xhat2' = xhat3 + h2 e,  xhat3' = f(xhat) + g (u + xhat4) + h3 e,
+ *   g xhat4' = h4 e.
+ * For constant d and the nominal f the error (x, d) - xhat obeys e' = M e,
+ *   M = [[-h1,1,0,0],[-h2,0,1,0],[-h3-a0,-a1,-a2,g],[-h4/g,0,0,0]],
+ * det(sI - M) = s^4 + (a2 + h1) s^3 + (a1 + a2 h1 + h2) s^2 + (a0 + a1 h1 + a2 h2 + h3) s + h4.
+ * The gains are chosen so that this is exactly s^4 + k1 s^3 + k2 s^2 + k3 s + k4, k_i = alpha_i / eps^i
+ * (eq. 21's scaling): alpha = (4, 6, 4, 1) puts all four error poles at -1/eps. (Eq. 21's plain
+ * h_i = k_i would leave a slow error mode near the plant's pole -0.285 for a moderate eps.) */
 #include <math.h>
 #include "controller.h"
 
@@ -54,12 +57,20 @@ double hgo_f(const FmuInstance *c, const double *x)
 void hgo_derivatives(const FmuInstance *c, const double *xhat, double u, double *dxhat)
 {
     const double e = V(y) - xhat[0], eps = V(eps);
-    const double h1 = V(alpha1) / eps, h2 = V(alpha2) / (eps * eps), h3 = V(alpha3) / (eps * eps * eps);
-    const bool eso = V(eso) != 0.0;
+    const double k1 = V(alpha1) / eps, k2 = V(alpha2) / (eps * eps), k3 = V(alpha3) / (eps * eps * eps);
+    if (V(eso) == 0.0) {                                   /* eq. 18 with eq. 21's gains */
+        dxhat[0] = xhat[1] + k1 * e;
+        dxhat[1] = xhat[2] + k2 * e;
+        dxhat[2] = hgo_f(c, xhat) + V(g) * u + k3 * e;     /* F^(xhat, u) = f(xhat) + g u */
+        dxhat[3] = 0.0;
+        return;
+    }
+    const double h1 = k1 - V(a2), h2 = k2 - V(a1) - V(a2) * h1, h3 = k3 - V(a0) - V(a1) * h1 - V(a2) * h2;
+    const double h4 = V(alpha4) / (eps * eps * eps * eps);
     dxhat[0] = xhat[1] + h1 * e;
     dxhat[1] = xhat[2] + h2 * e;
-    dxhat[2] = hgo_f(c, xhat) + V(g) * (u + (eso ? xhat[3] : 0.0)) + h3 * e;   /* F^(xhat, u) = f(xhat) + g u */
-    dxhat[3] = eso ? V(alpha4) / (eps * eps * eps * eps) * e / V(g) : 0.0;
+    dxhat[2] = hgo_f(c, xhat) + V(g) * (u + xhat[3]) + h3 * e;
+    dxhat[3] = h4 * e / V(g);
 }
 
 double hgo_input(const FmuInstance *c, double u_now)
