@@ -209,7 +209,7 @@ def test_predictor_is_refused_in_model_exchange():
 TINY = """
 name = "tiny"
 [experiment]
-stop_time = 6.0
+stop_time = 15.0
 step = 0.01
 coupling = "jacobi"
 divergence_bound = 1e9

@@ -5,6 +5,7 @@ import math
 from typing import Any
 
 FAILED = 1e6            # a candidate with a failed or diverged run
+UNSETTLED = 1e3         # objective never reached (e.g. not settled within the run)
 PENALTY = 20.0          # score per 100 % violation of a worst-case limit
 
 
@@ -29,7 +30,7 @@ def score(rows: list[dict], objective: str, limits: dict[str, float]) -> dict[st
         return out
     obj, _ = worst(rows, objective)
     out["worst"][objective] = obj
-    cost = obj if math.isfinite(obj) else FAILED / 10
+    cost = obj if math.isfinite(obj) else UNSETTLED
     for metric, limit in limits.items():
         v, _ = worst(rows, metric)
         out["worst"][metric] = v

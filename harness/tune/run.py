@@ -16,7 +16,7 @@ from ..scenario import apply_overrides, build, load_raw
 from ..sweep.cluster import connect
 from ..sweep.worker import run_batch, warm_up
 from . import journal, output
-from .cost import score
+from .cost import FAILED, score
 from .spec import TuneSpec
 from .variant import select_variant
 
@@ -141,7 +141,7 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
             if state["cluster"] is not None:
                 state["cluster"].close()
     best = records[journal.key(gains_of(res.x))]
-    if best["cost"] >= 1e5:
+    if best["cost"] >= FAILED:
         raise RunError(f"tune: no candidate ran without failure; best: {best.get('reason', '')}")
     output.write(out, name or f"{run_name}_tuned", spec, table, best, len(records), command)
     return {"stopped": False, "gains": best["gains"], "cost": best["cost"], "feasible": best["feasible"],
