@@ -109,7 +109,7 @@ def cmd_container(a: argparse.Namespace) -> None:
 def cmd_sweep(a: argparse.Namespace) -> None:
     from .sweep.run import run_sweep
     s = run_sweep(a.scenario, a.out, scheduler=a.scheduler, workers=a.workers, overrides=a.set,
-                  stop_after=a.stop_after, quiet=a.quiet)
+                  stop_after=a.stop_after, quiet=a.quiet, variant=a.variant)
     print(f"{s['runs_done']}/{s['runs_total']} runs: {s['ok']} ok, {s['failed']} failed, {s['diverged']} diverged; "
           f"settled within 2 %: {100 * s['share_settled_2pct']:.1f} %; meeting the claims: "
           f"{100 * s['share_meeting_claims']:.1f} %  ({a.out}/summary.md)")
@@ -117,10 +117,10 @@ def cmd_sweep(a: argparse.Namespace) -> None:
 
 def cmd_tune(a: argparse.Namespace) -> None:
     import shlex
-    from .tune import run_tune
+    from .tune.run import run_tune
     from .tune.spec import from_strings
     spec = from_strings(a.gain, a.box, a.max, a.noise_seeds, a.seed_param, a.objective, a.interior, a.seed,
-                        a.maxiter, a.popsize)
+                        a.maxiter, a.popsize, a.case)
     command = "python -m harness " + shlex.join(sys.argv[1:] if a.argv is None else a.argv)
     s = run_tune(a.scenario, a.out, spec, variant=a.variant, name=a.name, overrides=a.set, scheduler=a.scheduler,
                  workers=a.workers, max_evals=a.max_evals, quiet=a.quiet, command=command)
@@ -170,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     w = sub.add_parser("sweep", help="run a [sweep] of a scenario on Dask (local cluster by default)")
     w.add_argument("scenario")
     w.add_argument("--out", required=True, help="output folder (resumes a sweep already there)")
+    w.add_argument("--variant", help="the variant to sweep, for a scenario with [[variants]]")
     w.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     w.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
     w.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
@@ -188,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--noise-seeds", default="1,2", help="sensor-noise seeds per box point (default 1,2)")
     t.add_argument("--seed-param", default="plant.noise_seed", help="parameter the noise seeds set")
     t.add_argument("--objective", default="settling_time", help="metric whose worst case is minimised")
+    t.add_argument("--case", choices=("worst", "nominal"), default="worst",
+                   help="minimise the objective's worst case over the box, or its value at the nominal point")
     t.add_argument("--max", action="append", default=[], metavar="METRIC=LIMIT", help="worst-case constraint")
     t.add_argument("--seed", type=int, default=1, help="seed of the optimizer and the interior points")
     t.add_argument("--maxiter", type=int, default=10, help="differential-evolution generations")

@@ -24,13 +24,14 @@ from .journal import append_rows, claim_dir, read_journal, repair_journal
 from .progress import Progress
 from .report import write_report
 from .worker import run_batch, warm_up
+from ..tune.variant import select_variant
 
 
-def prepare(path: Path, overrides: list[str]) -> tuple[dict, SweepDef, dict[str, tuple[str, bytes]], str]:
-    """Read and check a sweep scenario; returns (scenario table, sweep, FMU files, fingerprint)."""
-    raw = load_raw(path)
-    if "variants" in raw:
-        raise ScenarioError(f"{path}: a sweep scenario cannot have [[variants]]; make them grid axes")
+def prepare(path: Path, overrides: list[str], variant: str | None = None
+            ) -> tuple[dict, SweepDef, dict[str, tuple[str, bytes]], str]:
+    """Read and check a sweep scenario (one of its variants, if it has any); returns (scenario table, sweep,
+    FMU files, fingerprint)."""
+    raw = select_variant(load_raw(path), variant, str(path))
     sweep = parse(raw.get("sweep"), str(path))
     table = apply_overrides({k: v for k, v in raw.items() if k != "sweep"}, overrides)
     sc = build(table, str(raw.get("name", path.stem)), path.parent, str(path))
@@ -58,10 +59,10 @@ def prepare(path: Path, overrides: list[str]) -> tuple[dict, SweepDef, dict[str,
 
 def run_sweep(path: str | Path, out: str | Path, scheduler: str | None = None, workers: int | None = None,
               overrides: list[str] | None = None, stop_after: int | None = None, quiet: bool = False,
-              batch: int | None = None) -> dict[str, Any]:
+              batch: int | None = None, variant: str | None = None) -> dict[str, Any]:
     """Run (or resume) a sweep; returns the summary dictionary also written to DIR/summary.json."""
     path, out = Path(path), Path(out)
-    table, sweep, fmus, fingerprint = prepare(path, overrides or [])
+    table, sweep, fmus, fingerprint = prepare(path, overrides or [], variant)
     try:
         claim_dir(out, fingerprint, sweep)
     except OSError as e:

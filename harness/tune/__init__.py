@@ -6,7 +6,7 @@ the Dask machinery of sweeps (harness.sweep.cluster / harness.sweep.worker). The
 objective (default: 2 % settling time) plus penalties for violated worst-case constraints (e.g. overshoot,
 sse, offset, peak_u). scipy.optimize.differential_evolution searches the gains; every scored candidate is
 appended to DIR/evaluations.jsonl, so a restarted tuning replays the journal and computes only what is new.
-"""
-from .run import run_tune
 
-__all__ = ["run_tune"]
+(Entry point: harness.tune.run.run_tune; nothing is imported here, so harness.sweep can use
+harness.tune.variant without an import cycle.)
+"""

@@ -20,16 +20,23 @@ def worst(rows: list[dict], metric: str) -> tuple[float, int]:
     return best_v, best_i
 
 
-def score(rows: list[dict], objective: str, limits: dict[str, float]) -> dict[str, Any]:
-    """{'cost', 'worst': {metric: value}, 'feasible'} of a candidate's runs."""
+def nominal(rows: list[dict]) -> list[dict]:
+    """The runs at the nominal point of the box (every factor 1)."""
+    return [r for r in rows if all(abs(f - 1.0) < 1e-12 for f in r["point"].values())]
+
+
+def score(rows: list[dict], objective: str, limits: dict[str, float], case: str = "worst") -> dict[str, Any]:
+    """{'cost', 'worst': {metric: value}, 'feasible'} of a candidate's runs: the objective over all runs
+    (case 'worst') or over the nominal point's runs (case 'nominal', worst over the noise seeds); the
+    limits always hold for the worst case over the box."""
     bad = [r for r in rows if r["status"] != "ok"]
     out: dict[str, Any] = {"worst": {}, "feasible": not bad}
     if bad:
         out["cost"] = FAILED
         out["reason"] = f"run {bad[0]['index']}: {bad[0]['status']}: {bad[0]['reason']}"
         return out
-    obj, _ = worst(rows, objective)
-    out["worst"][objective] = obj
+    obj, _ = worst(rows if case == "worst" else nominal(rows), objective)
+    out["objective"] = obj
     cost = obj if math.isfinite(obj) else UNSETTLED
     for metric, limit in limits.items():
         v, _ = worst(rows, metric)

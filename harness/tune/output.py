@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..files import write_atomic
-from .cost import worst
+from .cost import nominal, worst
 from .spec import TuneSpec
 
 
@@ -58,10 +58,11 @@ def report(spec: TuneSpec, best: dict, n_evals: int, command: str) -> tuple[str,
     for m in metrics:
         v, i = worst(rows, m)
         worst_case[m] = {"value": v, "point": rows[i]["point"], "seed": rows[i]["seed"]}
-    nominal = [r for r in rows if all(abs(f - 1.0) < 1e-12 for f in r["point"].values())]
+    nominal_rows = nominal(rows)
     axes = sorted(spec.box)
     md = [f"# Tuning result\n\ncommand: `{command}`\n",
-          f"candidates scored: {n_evals}; best cost {best['cost']:.4g} "
+          f"objective: {spec.objective} ({spec.case} case); candidates scored: {n_evals}; "
+          f"best cost {best['cost']:.4g} "
           f"({'meets' if best['feasible'] else 'violates'} the worst-case limits "
           f"{', '.join(f'{k} <= {v:g}' for k, v in spec.limits.items()) or '(none)'})\n",
           "## Best gains\n", "| parameter | value |", "|---|---|"]
@@ -78,7 +79,7 @@ def report(spec: TuneSpec, best: dict, n_evals: int, command: str) -> tuple[str,
         cells += [_fmt(r["metrics"].get(m, float("nan"))) for m in metrics]
         md.append(f"| {' | '.join(cells)} |")
     result = {"command": command, "gains": best["gains"], "cost": best["cost"], "feasible": best["feasible"],
-              "worst_case": worst_case, "nominal": nominal, "n_evaluations": n_evals}
+              "worst_case": worst_case, "nominal": nominal_rows, "n_evaluations": n_evals}
     return "\n".join(md) + "\n", result
 
 

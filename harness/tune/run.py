@@ -107,7 +107,7 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
             new = []
             for g, fut in zip(todo, futures):
                 rows = [_compact(r, runs[r["index"]][0], runs[r["index"]][1], spec) for r in fut.result()]
-                new.append({"gains": g, **score(rows, spec.objective, spec.limits), "rows": rows})
+                new.append({"gains": g, **score(rows, spec.objective, spec.limits, spec.case), "rows": rows})
             journal.append(out, new)
             records.update({journal.key(r["gains"]): r for r in new})
             state["new"] += len(new)

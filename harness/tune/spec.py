@@ -45,6 +45,7 @@ class TuneSpec:
     seed: int
     maxiter: int
     popsize: int
+    case: str = "worst"                          # objective over the whole box, or at its nominal point
     base: dict[str, float] = field(default_factory=dict)   # nominal value of every box axis
 
     def fingerprint(self, extra: Any) -> str:
@@ -130,7 +131,8 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str, seed_param: str,
-                 objective: str, interior: int, seed: int, maxiter: int, popsize: int) -> TuneSpec:
+                 objective: str, interior: int, seed: int, maxiter: int, popsize: int,
+                 case: str = "worst") -> TuneSpec:
     """A TuneSpec from the command-line strings (each bad one is refused naming it)."""
     if not gains:
         raise ScenarioError("tune: give at least one --gain INSTANCE.PARAM=LOW:HIGH[:log]")
@@ -145,4 +147,4 @@ def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str
         raise ScenarioError("tune: --interior must be >= 0, --maxiter and --popsize >= 1")
     return TuneSpec(gains=gs, box=bx, interior=interior, seeds=parse_seeds(seeds), seed_param=seed_param,
                     objective=objective, limits=dict(parse_limit(m) for m in limits), seed=seed, maxiter=maxiter,
-                    popsize=popsize)
+                    popsize=popsize, case=case)
