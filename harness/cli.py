@@ -120,7 +120,7 @@ def cmd_tune(a: argparse.Namespace) -> None:
     from .tune.run import run_tune
     from .tune.spec import from_strings
     spec = from_strings(a.gain, a.box, a.max, a.noise_seeds, a.seed_param, a.objective, a.interior, a.seed,
-                        a.maxiter, a.popsize, a.case)
+                        a.maxiter, a.popsize, a.case, a.max_nominal)
     command = "python -m harness " + shlex.join(sys.argv[1:] if a.argv is None else a.argv)
     s = run_tune(a.scenario, a.out, spec, variant=a.variant, name=a.name, overrides=a.set, scheduler=a.scheduler,
                  workers=a.workers, max_evals=a.max_evals, quiet=a.quiet, command=command)
@@ -192,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--case", choices=("worst", "nominal"), default="worst",
                    help="minimise the objective's worst case over the box, or its value at the nominal point")
     t.add_argument("--max", action="append", default=[], metavar="METRIC=LIMIT", help="worst-case constraint")
+    t.add_argument("--max-nominal", action="append", default=[], metavar="METRIC=LIMIT",
+                   help="constraint at the nominal point (worst over the noise seeds)")
     t.add_argument("--seed", type=int, default=1, help="seed of the optimizer and the interior points")
     t.add_argument("--maxiter", type=int, default=10, help="differential-evolution generations")
     t.add_argument("--popsize", type=int, default=5, help="population size per searched gain")

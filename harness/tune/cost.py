@@ -25,10 +25,11 @@ def nominal(rows: list[dict]) -> list[dict]:
     return [r for r in rows if all(abs(f - 1.0) < 1e-12 for f in r["point"].values())]
 
 
-def score(rows: list[dict], objective: str, limits: dict[str, float], case: str = "worst") -> dict[str, Any]:
+def score(rows: list[dict], objective: str, limits: dict[str, float], case: str = "worst",
+          nominal_limits: dict[str, float] | None = None) -> dict[str, Any]:
     """{'cost', 'worst': {metric: value}, 'feasible'} of a candidate's runs: the objective over all runs
-    (case 'worst') or over the nominal point's runs (case 'nominal', worst over the noise seeds); the
-    limits always hold for the worst case over the box."""
+    (case 'worst') or over the nominal point's runs (case 'nominal', worst over the noise seeds); `limits`
+    hold for the worst case over the box, `nominal_limits` for the nominal point (worst over the seeds)."""
     bad = [r for r in rows if r["status"] != "ok"]
     out: dict[str, Any] = {"worst": {}, "feasible": not bad}
     if bad:
@@ -38,9 +39,11 @@ def score(rows: list[dict], objective: str, limits: dict[str, float], case: str 
     obj, _ = worst(rows if case == "worst" else nominal(rows), objective)
     out["objective"] = obj
     cost = obj if math.isfinite(obj) else UNSETTLED
-    for metric, limit in limits.items():
-        v, _ = worst(rows, metric)
-        out["worst"][metric] = v
+    checks = [(m, lim, rows, "worst") for m, lim in limits.items()]
+    checks += [(m, lim, nominal(rows), "nominal") for m, lim in (nominal_limits or {}).items()]
+    for metric, limit, subset, where in checks:
+        v, _ = worst(subset, metric)
+        out.setdefault(where, {})[metric] = v
         excess = max(0.0, v / limit - 1.0) if math.isfinite(v) else 100.0
         if excess > 0:
             out["feasible"] = False

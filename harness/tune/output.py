@@ -64,7 +64,8 @@ def report(spec: TuneSpec, best: dict, n_evals: int, command: str) -> tuple[str,
           f"objective: {spec.objective} ({spec.case} case); candidates scored: {n_evals}; "
           f"best cost {best['cost']:.4g} "
           f"({'meets' if best['feasible'] else 'violates'} the worst-case limits "
-          f"{', '.join(f'{k} <= {v:g}' for k, v in spec.limits.items()) or '(none)'})\n",
+          f"{', '.join(f'{k} <= {v:g}' for k, v in spec.limits.items()) or '(none)'}"
+          f"{''.join(f', nominal {k} <= {v:g}' for k, v in spec.nominal_limits.items())})\n",
           "## Best gains\n", "| parameter | value |", "|---|---|"]
     md += [f"| {k} | {v:.4g} |" for k, v in best["gains"].items()]
     md += ["\n## Worst case over the box\n", f"| metric | worst | at ({', '.join(axes)}) factors | noise seed |",

@@ -45,7 +45,7 @@ def _check(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
 
 
 def _compact(row: dict, point: dict[str, float], seed: int, spec: TuneSpec) -> dict:
-    keep = set(KEPT_METRICS) | set(spec.limits) | {spec.objective}
+    keep = set(KEPT_METRICS) | set(spec.limits) | set(spec.nominal_limits) | {spec.objective}
     return {"point": spec.factors(point), "seed": seed, "status": row["status"], "reason": row["reason"],
             "metrics": {k: v for k, v in row["metrics"].items() if k in keep}}
 
@@ -107,7 +107,7 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
             new = []
             for g, fut in zip(todo, futures):
                 rows = [_compact(r, runs[r["index"]][0], runs[r["index"]][1], spec) for r in fut.result()]
-                new.append({"gains": g, **score(rows, spec.objective, spec.limits, spec.case), "rows": rows})
+                new.append({"gains": g, **score(rows, spec.objective, spec.limits, spec.case, spec.nominal_limits), "rows": rows})
             journal.append(out, new)
             records.update({journal.key(r["gains"]): r for r in new})
             state["new"] += len(new)

@@ -46,6 +46,7 @@ class TuneSpec:
     maxiter: int
     popsize: int
     case: str = "worst"                          # objective over the whole box, or at its nominal point
+    nominal_limits: dict[str, float] = field(default_factory=dict)   # nominal-point metric <= limit
     base: dict[str, float] = field(default_factory=dict)   # nominal value of every box axis
 
     def fingerprint(self, extra: Any) -> str:
@@ -132,7 +133,7 @@ def parse_seeds(text: str) -> list[int]:
 
 def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str, seed_param: str,
                  objective: str, interior: int, seed: int, maxiter: int, popsize: int,
-                 case: str = "worst") -> TuneSpec:
+                 case: str = "worst", nominal_limits: list[str] | None = None) -> TuneSpec:
     """A TuneSpec from the command-line strings (each bad one is refused naming it)."""
     if not gains:
         raise ScenarioError("tune: give at least one --gain INSTANCE.PARAM=LOW:HIGH[:log]")
@@ -147,4 +148,4 @@ def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str
         raise ScenarioError("tune: --interior must be >= 0, --maxiter and --popsize >= 1")
     return TuneSpec(gains=gs, box=bx, interior=interior, seeds=parse_seeds(seeds), seed_param=seed_param,
                     objective=objective, limits=dict(parse_limit(m) for m in limits), seed=seed, maxiter=maxiter,
-                    popsize=popsize, case=case)
+                    popsize=popsize, case=case, nominal_limits=dict(parse_limit(m) for m in nominal_limits or []))
