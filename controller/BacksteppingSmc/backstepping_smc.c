@@ -46,7 +46,7 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
     Law l = control_law(c, t, x);
     const double u = hgo_input(c, l.u);
     hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
-    predictor_derivatives(c, x, u, l.d_hat, dx);
+    predictor_derivatives(c, t, x, u, l.d_hat, dx);
     reference_derivatives(c, x, dx);
 }
 

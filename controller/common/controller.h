@@ -47,8 +47,9 @@ void predictor_initialize(FmuInstance *c);
 double predictor_observer_input(const FmuInstance *c, double t, double u_now);
 /* the estimates the law uses: hgo_estimates, with the predictor xm(t) + xhat - xm(t - dead_time) */
 void predictor_estimates(const FmuInstance *c, double t, const double *x, double *xs);
-/* dx[XI_xm1..3] of the delay-free nominal model on the applied u and the disturbance estimate */
-void predictor_derivatives(const FmuInstance *c, const double *x, double u, double d_hat, double *dx);
+/* dx[XI_xm1..3] of the delay-free nominal model on the applied u and the disturbance estimate,
+ * dx[XI_xc1..3] of the correction filter (pred_tf > 0) */
+void predictor_derivatives(const FmuInstance *c, double t, const double *x, double u, double d_hat, double *dx);
 
 /* ---- control output ---- */
 double control_limit(const FmuInstance *c, double u);

@@ -75,7 +75,15 @@
     ST(xm3, LOCAL, 0.0, "L/min/s2", "Predictor: delay-free nominal model, second derivative") \
     DER(xm1, "L/min/s", "Predictor model derivative 1 (0 without predictor)", NULL) \
     DER(xm2, "L/min/s2", "Predictor model derivative 2 (0 without predictor)", NULL) \
-    DER(xm3, "L/min/s3", "Predictor model derivative 3 (0 without predictor)", NULL)
+    DER(xm3, "L/min/s3", "Predictor model derivative 3 (0 without predictor)", NULL) \
+    P(pred_tf, 0.0, 0.0, 1e6, "s", "Predictor: time constant of the low-pass on the correction xhat - xm(t - dead_time) " \
+      "(0: unfiltered Smith-type prediction)") \
+    ST(xc1, LOCAL, 0.0, "L/min", "Predictor: filtered correction of the flow (with pred_tf > 0)") \
+    ST(xc2, LOCAL, 0.0, "L/min/s", "Predictor: filtered correction of its first derivative") \
+    ST(xc3, LOCAL, 0.0, "L/min/s2", "Predictor: filtered correction of its second derivative") \
+    DER(xc1, "L/min/s", "Correction filter derivative 1", NULL) \
+    DER(xc2, "L/min/s2", "Correction filter derivative 2", NULL) \
+    DER(xc3, "L/min/s3", "Correction filter derivative 3", NULL)
 
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

@@ -9,6 +9,9 @@
  * i.e. the model's delay-free state corrected by what the observer sees that the model does not
  * (model error, disturbance, initial mismatch). For the nominal plant started at the model's state,
  * xhat(t) = xm(t - L) and x_p = x(t): the loop behaves as the delay-free loop, shifted by L.
+ * With pred_tf > 0 the correction goes through a first-order low-pass (states xc1..3), the filtered
+ * Smith predictor of Normey-Rico & Camacho: a delay error makes the correction a transient of the
+ * size of delta_L x'(t), which the filter keeps out of the fast part of the loop.
  *
  * The past inputs and model states live in four delay lines of the layer (fmu-src/fmi/delay.h) held in
  * c->extra, saved in FMU states through the extra-state hooks. */
@@ -34,7 +37,8 @@ fmi2Status predictor_check(FmuInstance *c)
 }
 
 static const int XM_VR[3] = { VR_xm1, VR_xm2, VR_xm3 };
-typedef char predictor_states_are_consecutive[(XI_xm2 == XI_xm1 + 1 && XI_xm3 == XI_xm1 + 2) ? 1 : -1];
+typedef char predictor_states_are_consecutive[(XI_xm2 == XI_xm1 + 1 && XI_xm3 == XI_xm1 + 2 &&
+                                               XI_xc2 == XI_xc1 + 1 && XI_xc3 == XI_xc1 + 2) ? 1 : -1];
 
 /* end of an accepted integration step: append the applied input and the model state */
 fmi2Status model_step_done(FmuInstance *c)
@@ -66,6 +70,7 @@ void predictor_initialize(FmuInstance *c)
     V(xm1) = V(xhat1);
     V(xm2) = V(xhat2);
     V(xm3) = V(xhat3);
+    V(xc1) = V(xc2) = V(xc3) = 0.0;             /* the correction is 0 at the start */
     delay_push(line(c, 0), t, V(a0) * V(xhat1) / V(g), span);
     for (int i = 0; i < 3; i++) delay_push(line(c, i + 1), t, c->d.v[XM_VR[i]], span);
 }
@@ -75,23 +80,35 @@ double predictor_observer_input(const FmuInstance *c, double t, double u_now)
     return predictor_on(c) ? delay_value(cline(c, 0), t - V(dead_time)) : u_now;
 }
 
+/* the correction xhat - xm(t - L) of the prediction (unfiltered) */
+static void correction(const FmuInstance *c, double t, const double *xs, double *corr)
+{
+    const double past = t - V(dead_time);
+    for (int i = 0; i < 3; i++) corr[i] = xs[i] - delay_value(cline(c, i + 1), past);
+}
+
 void predictor_estimates(const FmuInstance *c, double t, const double *x, double *xs)
 {
     hgo_estimates(c, &x[XI_xhat1], xs);
     if (!predictor_on(c)) return;
-    const double past = t - V(dead_time);
-    for (int i = 0; i < 3; i++) xs[i] += x[XI_xm1 + i] - delay_value(cline(c, i + 1), past);
+    double corr[3];
+    correction(c, t, xs, corr);
+    for (int i = 0; i < 3; i++) xs[i] = x[XI_xm1 + i] + (V(pred_tf) > 0.0 ? x[XI_xc1 + i] : corr[i]);
 }
 
-void predictor_derivatives(const FmuInstance *c, const double *x, double u, double d_hat, double *dx)
+void predictor_derivatives(const FmuInstance *c, double t, const double *x, double u, double d_hat, double *dx)
 {
-    if (!predictor_on(c)) {
-        dx[XI_xm1] = dx[XI_xm2] = dx[XI_xm3] = 0.0;
-        return;
-    }
+    for (int i = 0; i < 3; i++) dx[XI_xm1 + i] = dx[XI_xc1 + i] = 0.0;
+    if (!predictor_on(c)) return;
     dx[XI_xm1] = x[XI_xm2];
     dx[XI_xm2] = x[XI_xm3];
     dx[XI_xm3] = hgo_f(c, &x[XI_xm1]) + V(g) * (u + d_hat);
+    if (V(pred_tf) > 0.0) {
+        double xs[4], corr[3];
+        hgo_estimates(c, &x[XI_xhat1], xs);
+        correction(c, t, xs, corr);
+        for (int i = 0; i < 3; i++) dx[XI_xc1 + i] = (corr[i] - x[XI_xc1 + i]) / V(pred_tf);
+    }
 }
 
 /* ---- extra-state hooks (fmu.h): the four histories ---------------------------------------- */
