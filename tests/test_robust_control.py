@@ -119,11 +119,11 @@ def test_trajectory_is_the_nominal_model_under_the_input_bound_and_the_loop_foll
 PREDICTED = {**SLOW, "trajectory": True, "traj_bw": 2.0, "traj_u_max": 150.0}
 
 
-def _delay_error(h: float, dead: float = 2.65, stop: float = 12.0) -> float:
+def _delay_error(h: float, dead: float = 2.65, stop: float = 12.0, tf: float = 0.0) -> float:
     """max |y_delay(t) - y_free(t - dead)| of the predictor loop against the delay-free loop, nominal
     plant, no noise, no disturbance."""
     a = closed_loop("HgoSmcDsc", stop, h, plant_params={"dead_time": dead},
-                    ctrl_params={**PREDICTED, "predictor": True, "dead_time": dead})
+                    ctrl_params={**PREDICTED, "predictor": True, "dead_time": dead, "pred_tf": tf})
     b = closed_loop("HgoSmcDsc", stop, h, ctrl_params=PREDICTED)
     shifted = np.interp(a["time"] - dead, b["time"], b["y"], left=0.0)
     return float(np.max(np.abs(a["y"] - shifted)))
@@ -135,6 +135,7 @@ def test_predictor_makes_the_delayed_loop_the_delay_free_loop_shifted_by_the_dea
     fine, coarse = _delay_error(1e-3), _delay_error(1e-2)
     assert fine < 0.003                                   # 0.03 % of the 10 L/min step
     assert coarse > 3 * fine                              # first order in h: it converges
+    assert _delay_error(1e-3, tf=0.5) < 0.003             # nominal: the correction is ~0, filtered or not
 
 
 def test_without_the_predictor_the_dead_time_breaks_the_same_loop():
@@ -309,3 +310,50 @@ def test_offset_metric_is_the_bias_not_the_noise():
     assert m["offset"] == pytest.approx(0.003, abs=1e-4)
     assert m["sse"] == pytest.approx(0.01, abs=1e-4)
     assert math.isfinite(m["offset"])
+
+
+# ---- the shipped scenarios --------------------------------------------------------------------
+from fmuutil import ROOT  # noqa: E402
+from harness import master, scenario  # noqa: E402
+from harness.fmu import Pool  # noqa: E402
+from harness.results.outputs import compute_metrics  # noqa: E402
+
+NOMINAL = {"K_b": 0.011733041929739355, "T_v": 3.50663611152246, "T_d": 0.7597763358173548,
+           "T_b": 1.3216157216742697}
+# the slowest corner: loop gain x 0.8, every time constant x 1.2 (floor 6.76 s, NOTES.md)
+SLOW_CORNER = [f"plant.K_b={0.8 * NOMINAL['K_b']!r}"] + [f"plant.{k}={1.2 * NOMINAL[k]!r}" for k in ("T_v", "T_d", "T_b")]
+
+
+def _faster(a: float, b: float) -> bool:
+    """a settled, and before b (nan: b never settled)."""
+    return math.isfinite(a) and (math.isnan(b) or a < b)
+
+
+def _metrics(name: str, overrides: list[str]) -> dict[str, dict]:
+    pool = Pool()
+    try:
+        return {sc.name: compute_metrics(master.run(sc, pool))
+                for sc in scenario.load(ROOT / "scenarios" / name, overrides)}
+    finally:
+        pool.close()
+
+
+@pytest.mark.parametrize("corner, floor", [([], 4.66), (SLOW_CORNER, 6.76)], ids=["nominal", "slow_corner"])
+def test_robust_10ms_respects_the_floors_and_beats_its_pid(corner, floor):
+    m = _metrics("robust_10ms.toml", corner)
+    smc, pid = m["HgoSmcDsc_robust"], m["Pid_robust"]
+    for v in (smc, pid):
+        assert v["peak_u"] <= 200.0 and "diverged_at" not in v
+    assert floor <= smc["settling_time"]
+    assert _faster(smc["settling_time"], pid["settling_time"])
+    assert smc["offset"] < 0.01                            # integral action of the extended state
+
+
+@pytest.mark.parametrize("dead", [2.385, 2.65, 2.915], ids=["x0.9", "nominal", "x1.1"])
+def test_dead_time_10ms_settles_under_a_delay_error_and_beats_its_pid(dead):
+    m = _metrics("dead_time_10ms.toml", [f"plant.dead_time={dead}"])
+    smc, pid = m["HgoSmcDsc_predictor"], m["Pid_deadtime"]
+    for v in (smc, pid):
+        assert v["peak_u"] <= 200.0 and "diverged_at" not in v
+    assert dead + 4.66 <= smc["settling_time"]            # the floor with the dead time (NOTES.md)
+    assert _faster(smc["settling_time"], pid["settling_time"])
