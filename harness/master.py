@@ -16,7 +16,6 @@ the reference the tests compare against and the fallback when the native library
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,10 +28,13 @@ from fmpy.fmi1 import FMICallException
 
 from .errors import FmuError, RunError, ScenarioError
 from .fmu import Instance, Pool
+from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
 
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
+CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
+FIRST_CHUNK = 16        # steps of the first (timing) chunk when chunks are sized by compute time
 
 
 @dataclass
@@ -154,31 +156,43 @@ def _initialize(sc: Scenario, w: Wiring) -> None:
         inst.call("fmi2ExitInitializationMode", inst.fmu.exitInitializationMode)
 
 
+class _Stop(Exception):
+    """Raised inside the Python loop to end the chunk with a Failure."""
+
+    def __init__(self, failure: native.Failure):
+        self.failure = failure
+
+
 def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np.ndarray, out: np.ndarray,
-                  final_row: int) -> tuple[int, int, str] | None:
-    """Reference implementation of native.cosim_run (same calls in the same order); None on success,
-    else (fmu index, step index, failing call)."""
+                  final_row: int) -> native.Failure | None:
+    """Reference implementation of native.cosim_run (same calls in the same order, same failure kinds);
+    None on success, else the Failure."""
     fmus = [i.fmu for i in w.instances]
     jacobi = sc.coupling == "jacobi"
-    at = [0, 0, ""]                                      # fmu, step, call of the call in progress
 
-    def copy(c, n):
-        sf, svr, df, dvr = c
-        at[:] = sf, n, "fmi2GetReal"
-        v = fmus[sf].getReal([svr])
-        at[:] = df, n, "fmi2SetReal"
-        fmus[df].setReal([dvr], v)
+    def checked(fn, f: int, n: int, call: str, where: str, item: int, *args):
+        try:
+            return fn(*args)
+        except FMICallException as e:
+            raise _Stop(native.Failure(native.STATUS, f, n, call, where, item, int(e.status))) from None
+
+    def copy(k: int, n: int) -> None:
+        sf, svr, df, dvr = w.conns[k]
+        v = checked(fmus[sf].getReal, sf, n, "fmi2GetReal", "connection", k, [svr])
+        if not math.isfinite(v[0]):
+            raise _Stop(native.Failure(native.NON_FINITE, sf, n, "fmi2GetReal", "connection", k))
+        checked(fmus[df].setReal, df, n, "fmi2SetReal", "connection", k, [dvr], v)
 
     def sample(n: int, i: int, row: int) -> None:
         for k, (f, vr, _) in enumerate(w.sources):
-            at[:] = f, n, "fmi2SetReal"
-            fmus[f].setReal([vr], [float(src_values[i, k])])
-        for c in w.conns:
-            copy(c, n)
+            checked(fmus[f].setReal, f, n, "fmi2SetReal", "source", k, [vr], [float(src_values[i, k])])
+        for k in range(len(w.conns)):
+            copy(k, n)
         if row >= 0:
             for k, (f, vr) in enumerate(w.rec):
-                at[:] = f, n, "fmi2GetReal"
-                out[row, k] = fmus[f].getReal([vr])[0]
+                out[row, k] = checked(fmus[f].getReal, f, n, "fmi2GetReal", "record", k, [vr])[0]
+                if not math.isfinite(out[row, k]):
+                    raise _Stop(native.Failure(native.NON_FINITE, f, n, "fmi2GetReal", "record", k))
 
     try:
         for i in range(n_steps):
@@ -187,15 +201,14 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
             sample(n, i, n // sc.record_every if n % sc.record_every == 0 else -1)
             for j, fmu in enumerate(fmus):
                 if not jacobi and j > 0:
-                    for c in w.conns:
+                    for k, c in enumerate(w.conns):
                         if c[2] == j:
-                            copy(c, n)
-                at[:] = j, n, "fmi2DoStep"
-                fmu.doStep(t, sc.step)
+                            copy(k, n)
+                checked(fmu.doStep, j, n, "fmi2DoStep", "doStep", -1, t, sc.step)
         if final_row >= 0:
             sample(n0 + n_steps, n_steps, final_row)
-    except FMICallException:
-        return at[0], at[1], at[2]
+    except _Stop as stop:
+        return stop.failure
     return None
 
 
@@ -218,24 +231,68 @@ def _check_divergence(sc: Scenario, w: Wiring, rec: np.ndarray, rows: slice, tim
                        rows.start + int(r))
 
 
+NON_FINITE_CATEGORY = "logNonFinite"      # log category our FMUs use when a step made a value non-finite
+
+
 def _fmu_failure(sc: Scenario, w: Wiring, rec: np.ndarray, times: np.ndarray, n: int,
-                 failure: tuple[int, int, str]) -> None:
-    """An FMU call failed at step `step`: a divergence if the rows before it (or the FMU's own refusal of a
-    non-finite value) say so, else an FMU error."""
-    f, step, call = failure
+                 failure: native.Failure) -> None:
+    """A chunk stopped at communication point `failure.step`: a divergence if the recorded rows before it say
+    so, if a value read from an FMU was non-finite, or if the FMU refused its step because a value became
+    non-finite (its error's log category says so); else an FMU error."""
     every = sc.record_every
+    step = failure.step
     _check_divergence(sc, w, rec, slice(n // every, (step - 1) // every + 1), times)
     t_fail = sc.start_time + step * sc.step
-    message = w.instances[f].last_error()
-    if "non-finite" in message:                  # our FMUs refuse NaN/Inf with this wording
-        raise Diverged(f"{sc.name}: diverged: {w.names[f]} at t = {t_fail:.6g} s: {message}",
-                       min(len(times) - 1, max(0, (step - 1) // every + 1)))
-    raise RunError(f"{sc.name}: {w.names[f]}: {call} failed at t = {t_fail:.6g} s: {message}")
+    row = min(len(times) - 1, max(0, (step - 1) // every + 1))
+    name = w.names[failure.fmu]
+    if failure.kind == native.NON_FINITE:
+        what = (w.record[failure.item] if failure.where == "record"
+                else f"the connection {_connection_name(w, failure.item)}")
+        raise Diverged(f"{sc.name}: diverged: {what} is non-finite at t = {t_fail:.6g} s", row)
+    inst = w.instances[failure.fmu]
+    message = inst.last_error()
+    if inst.last_error_category() == NON_FINITE_CATEGORY:
+        raise Diverged(f"{sc.name}: diverged: {name} at t = {t_fail:.6g} s: {message}", row)
+    raise RunError(f"{sc.name}: {name}: {failure.call} failed at t = {t_fail:.6g} s: {message}")
 
 
-def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) -> RunResult:
-    """Run one scenario with FMUs from `pool`; engine 'native', 'python' or 'auto' (native if built)."""
+def _connection_name(w: Wiring, k: int) -> str:
+    sf, svr, df, dvr = w.conns[k]
+    src = next(v.name for v in w.instances[sf].md.modelVariables if v.valueReference == svr and v.type == "Real")
+    dst = next(v.name for v in w.instances[df].md.modelVariables if v.valueReference == dvr and v.type == "Real")
+    return f"{w.names[sf]}.{src} -> {w.names[df]}.{dst}"
+
+
+class Timeout(RunError):
+    """A run passed its wall-clock deadline (checked between chunks)."""
+
+
+def _next_chunk(m_prev: int, elapsed: float, timed: bool) -> int:
+    """Steps of the next chunk: CHUNK, or with a deadline/progress about CHUNK_SECONDS of compute (growing
+    at most 8x per chunk, so that a run whose steps get slower is still checked about every CHUNK_SECONDS)."""
+    if not timed:
+        return CHUNK
+    if elapsed <= 0:
+        return min(CHUNK, 8 * m_prev)
+    return max(1, min(CHUNK, 8 * m_prev, int(m_prev * CHUNK_SECONDS / elapsed)))
+
+
+def _progress_bar(sc: Scenario, enabled: bool):
+    """A tqdm bar over simulated time (disabled when quiet or when stderr is not a terminal)."""
+    from tqdm import tqdm
+    return tqdm(total=round(sc.stop_time - sc.start_time, 9), unit="s sim", desc=sc.name, leave=False,
+                disable=None if enabled else True, delay=1.0,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.4g}/{total:.4g} s [{elapsed}<{remaining}]")
+
+
+def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
+        deadline: float | None = None) -> RunResult:
+    """Run one scenario with FMUs from `pool`; engine 'native', 'python' or 'auto' (native if built).
+
+    `deadline` (a time.monotonic() value): checked between chunks (sized to about CHUNK_SECONDS of compute
+    each); a run still going then raises Timeout. `progress`: a progress bar on a terminal's stderr."""
     w = resolve(sc, pool)
+    check_record_size(sc, len(w.rec))                       # before anything is allocated or initialized
     if engine == "auto":
         engine = "native" if native.available() else "python"
     try:
@@ -248,41 +305,43 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False) 
     rec = np.full((n_rows, len(w.rec)), np.nan)
     loop = native.Loop(w, sc, rec) if engine == "native" else None
     start = time.perf_counter()
-    last_print = start
-    n = 0
+    timed = deadline is not None or progress
+    bar = _progress_bar(sc, progress)
+    n, m = 0, FIRST_CHUNK if timed else CHUNK
     diverged = None
-    while n < N:
-        m = min(CHUNK, N - n)
-        final_row = n_rows - 1 if n + m == N else -1
-        t_chunk = sc.start_time + np.arange(n, n + m + 1) * sc.step
-        src = np.empty((m + 1, len(w.sources)))
-        for k, (_, _, sig) in enumerate(w.sources):
-            src[:, k] = sig(t_chunk)
-        if loop is not None:
-            failure = loop.run(sc.start_time, sc.step, n, m, src, final_row)
-        else:
-            failure = _python_chunk(sc, w, n, m, src, rec, final_row)
-        try:
-            if failure is None:      # rows of the points n .. n + m - 1 (and the final row) are written now
-                last = n_rows if final_row >= 0 else (n + m - 1) // every + 1
-                _check_divergence(sc, w, rec, slice(n // every, last), times)
+    try:
+        while n < N:
+            m = min(m, N - n)
+            t_start = time.perf_counter()
+            final_row = n_rows - 1 if n + m == N else -1
+            t_chunk = sc.start_time + np.arange(n, n + m + 1) * sc.step
+            src = np.empty((m + 1, len(w.sources)))
+            for k, (_, _, sig) in enumerate(w.sources):
+                src[:, k] = sig(t_chunk)
+            if loop is not None:
+                failure = loop.run(sc.start_time, sc.step, n, m, src, final_row)
             else:
-                _fmu_failure(sc, w, rec, times, n, failure)
-        except Diverged as d:
-            if sc.on_divergence != "record":
-                raise
-            diverged = d
-            break
-        n += m
-        now = time.perf_counter()
-        if progress and now - last_print > 1.0:
-            eta = (now - start) / n * (N - n)
-            print(f"\r{sc.name}: {100 * n / N:5.1f} %  t = {sc.start_time + n * sc.step:.4g} s  "
-                  f"(about {eta:.0f} s left)", end="", file=sys.stderr, flush=True)
-            last_print = now
+                failure = _python_chunk(sc, w, n, m, src, rec, final_row)
+            try:
+                if failure is None:  # rows of the points n .. n + m - 1 (and the final row) are written now
+                    last = n_rows if final_row >= 0 else (n + m - 1) // every + 1
+                    _check_divergence(sc, w, rec, slice(n // every, last), times)
+                else:
+                    _fmu_failure(sc, w, rec, times, n, failure)
+            except Diverged as d:
+                if sc.on_divergence != "record":
+                    raise
+                diverged = d
+                break
+            n += m
+            bar.update(round(m * sc.step, 9))
+            if deadline is not None and n < N and time.monotonic() > deadline:
+                raise Timeout(f"{sc.name}: timeout: stopped at t = {sc.start_time + n * sc.step:.6g} s of "
+                              f"{sc.stop_time:g} s after {time.perf_counter() - start:.3g} s of wall-clock time")
+            m = _next_chunk(m, time.perf_counter() - t_start, timed)
+    finally:
+        bar.close()
     wall = time.perf_counter() - start
-    if progress and wall > 1.0:
-        print(file=sys.stderr)
     if diverged is not None:                      # keep what was recorded before the divergence
         keep = diverged.row
         return RunResult(sc.name, sc, times[:keep], {q: rec[:keep, k] for k, q in enumerate(w.record)}, wall,

@@ -14,12 +14,14 @@ from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.cluster import connect
-from ..sweep.worker import run_batch, warm_up
+from ..sweep.run import _natives as natives
+from ..sweep.worker import payload, run_batch, warm_up
 from . import journal, output
 from .cost import FAILED, score
 from .spec import TuneSpec
 from .variant import select_variant
 
+RUN_TIMEOUT = 60.0      # seconds per run (a stuck run becomes a 'timeout' row, i.e. a failed candidate)
 KEPT_METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u", "rise_time", "iae", "tv_u")
 
 
@@ -85,7 +87,7 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
         if state["client"] is None:
             state["client"], state["cluster"] = connect(scheduler, workers)
             state["client"].run(warm_up)
-            state["files"] = state["client"].scatter(fmus, broadcast=True)
+            state["files"] = state["client"].submit(payload, {"fmus": fmus, "native": natives()}, pure=False)
         return state["client"]
 
     def evaluate(zs: list[np.ndarray]) -> None:
@@ -102,7 +104,8 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
         if todo:
             cl = client()
             futures = [cl.submit(run_batch, table, run_name, base_dir, state["files"],
-                                 [(i, {**g, **p, spec.seed_param: s}) for i, (p, s) in enumerate(runs)], pure=False)
+                                 [(i, {**g, **p, spec.seed_param: s}) for i, (p, s) in enumerate(runs)],
+                                 RUN_TIMEOUT, pure=False)
                        for g in todo]
             new = []
             for g, fut in zip(todo, futures):
