@@ -7,7 +7,7 @@
 /* sign(s) as in the paper, or sat(s / phi), which removes the chattering */
 static inline double smc_switching(const FmuInstance *c, double s)
 {
-    if ((int)V(switching) == 1) return clamp(s / V(phi), -1.0, 1.0);
+    if (fmu_to_int(V(switching)) == 1) return clamp(s / V(phi), -1.0, 1.0);
     return (double)((s > 0.0) - (s < 0.0));
 }
 

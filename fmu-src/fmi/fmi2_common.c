@@ -164,7 +164,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     }
     model_initialize(c);
     c->d.outputs_valid = false;
-    fmu_update(c);
+    if (fmu_update(c) != fmi2OK) return fmi2Error;
     c->d.mode = c->type == fmi2CoSimulation ? FMU_STEP_DONE : FMU_EVENT;
     return fmi2OK;
 }
@@ -208,9 +208,15 @@ static fmi2Status get_values(fmi2Component comp, const char *fn, const fmi2Value
 {
     FMU_BEGIN(fn, FMU_READABLE, FMU_ANY);
     if (check_refs(c, fn, vr, nvr, values, type) != fmi2OK) return fmi2Error;
-    if (c->d.mode != FMU_ERROR && c->d.mode != FMU_TERMINATED) fmu_update(c);
-    for (size_t i = 0; i < nvr; i++) {
+    bool calculated = false;                      /* only calculated variables need an evaluation */
+    for (size_t i = 0; i < nvr; i++) calculated |= fmu_variables[vr[i]].initial == FMU_CALCULATED;
+    if (calculated && c->d.mode != FMU_ERROR && c->d.mode != FMU_TERMINATED && fmu_update(c) != fmi2OK)
+        return fmi2Error;
+    for (size_t i = 0; i < nvr; i++) {            /* guaranteed: finite, and integers within int */
         double x = c->d.v[vr[i]];
+        if (!isfinite(x) || (type != FMU_REAL && !(x >= -2147483648.0 && x <= 2147483647.0)))
+            return fmu_error(c, "%s: %s = %g cannot be returned (not finite or beyond the type's range)", fn,
+                             fmu_variables[vr[i]].name, x);
         if (type == FMU_REAL) ((fmi2Real *)values)[i] = x;
         else ((fmi2Integer *)values)[i] = (fmi2Integer)x;   /* fmi2Boolean is int too */
     }

@@ -87,6 +87,10 @@ fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx)
 {
     FMU_BEGIN("fmi2GetContinuousStates", FMU_ME_READABLE, FMU_ONLY_ME);
     if (check_nx(c, "fmi2GetContinuousStates", x, nx) != fmi2OK) return fmi2Error;
+    for (size_t i = 0; i < nx; i++)
+        if (!isfinite(c->d.v[fmu_states[i].state]))
+            return fmu_error(c, "fmi2GetContinuousStates: %s = %g is not finite",
+                             fmu_variables[fmu_states[i].state].name, c->d.v[fmu_states[i].state]);
     fmu_get_states(c, x);
     return fmi2OK;
 }
@@ -95,8 +99,14 @@ fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t nx)
 {
     FMU_BEGIN("fmi2GetDerivatives", FMU_ME_READABLE, FMU_ONLY_ME);
     if (check_nx(c, "fmi2GetDerivatives", dx, nx) != fmi2OK) return fmi2Error;
-    if (c->d.mode != FMU_ERROR && c->d.mode != FMU_TERMINATED) fmu_update(c);
-    for (size_t i = 0; i < nx; i++) dx[i] = c->d.v[fmu_states[i].derivative];
+    if (c->d.mode != FMU_ERROR && c->d.mode != FMU_TERMINATED && fmu_update(c) != fmi2OK) return fmi2Error;
+    for (size_t i = 0; i < nx; i++) {
+        const double x = c->d.v[fmu_states[i].derivative];
+        if (!isfinite(x))
+            return fmu_error(c, "fmi2GetDerivatives: %s = %g is not finite",
+                             fmu_variables[fmu_states[i].derivative].name, x);
+        dx[i] = x;
+    }
     return fmi2OK;
 }
 

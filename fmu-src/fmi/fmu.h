@@ -88,8 +88,10 @@ fmi2Status fmu_error(FmuInstance *c, const char *fmt, ...)
 int fmu_log_category(const char *name);   /* bit of a category name, 0 if unknown */
 
 /* Outputs and state derivatives brought up to date (lazy: only when inputs,
- * states or time changed since the last evaluation). */
-void fmu_update(FmuInstance *c);
+ * states or time changed since the last evaluation). Guarantees finiteness: in
+ * initialization mode the parameters pass model_check first; a non-finite result is
+ * discarded (the previous values stay) and fmi2Error names the variable. */
+fmi2Status fmu_update(FmuInstance *c);
 void fmu_get_states(const FmuInstance *c, double *x);
 void fmu_set_states(FmuInstance *c, const double *x);
 
@@ -104,6 +106,16 @@ void fmu_snapshot_write(const FmuInstance *c, char *buf);
  * apart from its error state. fmu_snapshot_check: the same validation, never loading. */
 fmi2Status fmu_snapshot_read(FmuInstance *c, const char *buf, size_t size);
 fmi2Status fmu_snapshot_check(FmuInstance *c, const char *buf, size_t size);
+
+/* Float-to-int conversion without undefined behaviour: Integer/Boolean variables hold validated
+ * integers (fmi2Set*, FMU states), so this only guards: NaN -> 0, beyond int -> INT_MIN/INT_MAX. */
+static inline int fmu_to_int(double x)
+{
+    if (!(x == x)) return 0;
+    if (x <= -2147483648.0) return -2147483647 - 1;
+    if (x >= 2147483647.0) return 2147483647;
+    return (int)x;
+}
 
 void *fmu_calloc(const FmuInstance *c, size_t n, size_t size);
 void fmu_free(const FmuInstance *c, void *p);

@@ -35,10 +35,26 @@ static inline double noise_normal(uint64_t seed, int64_t k)
     return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
 }
 
-/* index of the hold interval of length `period` that contains t (robust at the edges) */
+/* Hold intervals are resolved while |t / period| < NOISE_MAX_INDEX = 2^53 (beyond, doubles
+ * cannot tell neighbouring intervals apart); models refuse to start beyond it (model_check). */
+#define NOISE_MAX_INDEX 9007199254740992.0
+
+/* index of the hold interval of length `period` that contains t (robust at the edges).
+ * Clamped to +-NOISE_MAX_INDEX (NaN -> 0): the sample is held constant out there, and the
+ * cast to int64 is always defined. */
 static inline int64_t noise_index(double t, double period)
 {
-    return (int64_t)floor(t / period + 1e-9);
+    double q = floor(t / period + 1e-9);
+    if (!(q == q)) return 0;
+    if (q > NOISE_MAX_INDEX) q = NOISE_MAX_INDEX;
+    if (q < -NOISE_MAX_INDEX) q = -NOISE_MAX_INDEX;
+    return (int64_t)q;
+}
+
+/* can hold intervals of `period` still be told apart at time t? */
+static inline int noise_resolves(double t, double period)
+{
+    return fabs(t / period) < NOISE_MAX_INDEX;
 }
 
 #endif

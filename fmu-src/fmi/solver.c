@@ -14,15 +14,41 @@ void fmu_set_states(FmuInstance *c, const double *x)
     c->d.outputs_valid = false;
 }
 
-void fmu_update(FmuInstance *c)
+/* index of the first non-finite variable, or -1 */
+static int first_nonfinite(const double *v)
 {
-    if (c->d.outputs_valid) return;
+    for (int i = 0; i < FMU_NVARS; i++)
+        if (!isfinite(v[i])) return i;
+    return -1;
+}
+
+/* outputs and derivatives from the current states, inputs and time, unchecked */
+static void evaluate(FmuInstance *c)
+{
     double x[FMU_NX + 1], dx[FMU_NX + 1];
     fmu_get_states(c, x);
     model_outputs(c, x);                     /* first: a sampled controller's held u is an output */
     model_derivatives(c, c->d.time, x, dx);
     for (int i = 0; i < FMU_NX; i++) c->d.v[fmu_states[i].derivative] = dx[i];
+}
+
+fmi2Status fmu_update(FmuInstance *c)
+{
+    if (c->d.outputs_valid) return fmi2OK;
+    if (c->d.mode == FMU_INIT && model_check(c) != fmi2OK)      /* parameters not yet checked */
+        return fmu_error(c, "cannot evaluate the model in initialization mode with these parameters");
+    double saved[FMU_NVARS];
+    memcpy(saved, c->d.v, sizeof saved);
+    evaluate(c);
+    int bad = first_nonfinite(c->d.v);
+    if (bad >= 0) {
+        const double value = c->d.v[bad];
+        memcpy(c->d.v, saved, sizeof saved);
+        return fmu_error(c, "%s evaluates to %g at t = %.17g (not finite); check parameters, inputs and "
+                         "states", fmu_variables[bad].name, value, c->d.time);
+    }
     c->d.outputs_valid = true;
+    return fmi2OK;
 }
 
 static void rk4(FmuInstance *c, double t, double h, double *x)
@@ -38,47 +64,56 @@ static void rk4(FmuInstance *c, double t, double h, double *x)
     for (int i = 0; i < FMU_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-#define FMU_MAX_SUBSTEPS 1e7     /* ~1 s of work: refuse rather than hang the importer */
+/* Worst-case work of one fmi2DoStep: 1e7 RK4 sub-steps, measured at 0.5-1.3 s on one core
+ * (tests/fuzz/worst_step.py prints the figure per model); larger steps are refused. */
+#define FMU_MAX_SUBSTEPS 1e7
 
 fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
 {
     const double hmax = c->d.v[VR_solver_step];
-    if (H / hmax > FMU_MAX_SUBSTEPS)
+    if (!(H / hmax <= FMU_MAX_SUBSTEPS))      /* also false for NaN: refused */
         return fmu_error(c, "fmi2DoStep: communicationStepSize %g needs more than %g internal steps of "
                          "solver_step = %g s", H, FMU_MAX_SUBSTEPS, hmax);
+    if (fmu_update(c) != fmi2OK) return fmi2Error;   /* outputs at tc: what the importer read */
 
     /* full sub-steps of hmax, then a shorter last one. Step lengths come from H and hmax
      * alone (not from differences of time values), so the result does not depend on how the
-     * importer rounds tc; sub-step times are tc + i*hmax (never accumulated), the last is tc + H. */
+     * importer rounds tc; sub-step times are tc + i*hmax (never accumulated), the last is tc + H.
+     * n_full <= 1e7 by the check above, so the conversion to long is defined. */
     long n_full = (long)floor(H / hmax);
     double rest = H - (double)n_full * hmax;
     long n = n_full + (rest > 1e-9 * hmax || n_full == 0 ? 1 : 0);
 
     double backup[FMU_NVARS], x[FMU_NX + 1];
     const double t_backup = c->d.time;
-    fmu_update(c);                            /* outputs at tc: what the importer read */
     memcpy(backup, c->d.v, sizeof backup);
     fmu_get_states(c, x);
-    for (long i = 0; i < n; i++) {
+    fmi2Status st = fmi2OK;
+    for (long i = 0; i < n && st == fmi2OK; i++) {
         const bool last = i == n - 1;
         rk4(c, tc + (double)i * hmax, last ? H - (double)(n - 1) * hmax : hmax, x);
         fmu_set_states(c, x);
         c->d.time = last ? tc + H : tc + (double)(i + 1) * hmax;
 #ifdef MODEL_HAS_STEP_DONE
-        if (model_step_done(c) != fmi2OK) return fmi2Error;
+        st = model_step_done(c);
 #endif
     }
-    fmu_update(c);
-
-    for (int i = 0; i < FMU_NVARS; i++) {
-        if (!isfinite(c->d.v[i])) {
-            const char *name = fmu_variables[i].name;
-            double t_bad = c->d.time;
-            memcpy(c->d.v, backup, sizeof backup);
-            c->d.time = t_backup;
-            return fmu_error(c, "fmi2DoStep: %s became non-finite at t = %.17g; the instance keeps the "
-                             "values of t = %.17g", name, t_bad, t_backup);
-        }
+    int bad = -1;
+    if (st == fmi2OK) {
+        evaluate(c);
+        bad = first_nonfinite(c->d.v);
     }
+    if (st != fmi2OK || bad >= 0) {           /* keep the last good values: v stays finite */
+        const double t_bad = c->d.time;
+        memcpy(c->d.v, backup, sizeof backup);
+        c->d.time = t_backup;
+        c->d.outputs_valid = true;             /* backup was evaluated at t_backup */
+        if (bad < 0)
+            return fmu_error(c, "fmi2DoStep: the model failed at t = %.17g; the instance keeps the values of "
+                             "t = %.17g", t_bad, t_backup);
+        return fmu_error(c, "fmi2DoStep: %s became non-finite at t = %.17g; the instance keeps the values of "
+                         "t = %.17g", fmu_variables[bad].name, t_bad, t_backup);
+    }
+    c->d.outputs_valid = true;
     return fmi2OK;
 }

@@ -59,7 +59,8 @@ enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
     P(t_acc, 5.0, 1e-6, 1e6, "s", "Acceleration time from 0 to f_nom (with limit_rate)") \
     P(t_dec, 5.0, 1e-6, 1e6, "s", "Deceleration time from f_nom to 0 (with limit_rate)") \
     P(dead_zone, 0.0, 0.0, 1e6, "1", "Half-width of the actuator dead zone on u (0: off)") \
-    P(dead_time, 0.0, 0.0, 1e3, "s", "Transport delay of the flow (eq. 14: 2.65 s; 0: off; Co-Simulation only)") \
+    P(dead_time, 0.0, 0.0, 1e3, "s", "Transport delay of the flow (eq. 14: 2.65 s; 0: off; Co-Simulation only). The history " \
+      "holds at most 1e6 samples (16 MB): samples closer than dead_time/1e6 are merged") \
     P(noise_sd, 0.0, 0.0, 1e3, "L/min", "Standard deviation of the sensor noise on y_meas (0: off)") \
     P(noise_period, 1e-3, 1e-9, 1e3, "s", "Sample period of the sensor noise (held in between)") \
     IP(noise_seed, 1, 0, 2147483647, "Seed of the sensor noise")

@@ -14,10 +14,10 @@ static double plant_g(const FmuInstance *c)
 /* compound disturbance D(t) of eq. 16 (profile part) */
 static double disturbance(const FmuInstance *c, double t)
 {
-    switch ((int)V(disturbance)) {
+    switch (fmu_to_int(V(disturbance))) {
     case DIST_PAPER: return 0.1 * sin(4.0 * t) + 0.1 * cos(6.0 * t);
     case DIST_RANDOM:
-        return V(d_amplitude) * noise_uniform((uint64_t)V(d_seed), noise_index(t, V(d_period)));
+        return V(d_amplitude) * noise_uniform((uint64_t)fmu_to_int(V(d_seed)), noise_index(t, V(d_period)));
     case DIST_CONSTANT: return V(d_amplitude);
     default: return 0.0;
     }
@@ -40,6 +40,13 @@ fmi2Status model_check(FmuInstance *c)
         st = fmu_error(c, "converter_freq = %g starts outside [f_min, f_max]", V(converter_freq));
     if (V(dead_time) > 0.0 && c->type == fmi2ModelExchange)
         st = fmu_error(c, "dead_time = %g: the transport delay is available in Co-Simulation only", V(dead_time));
+    /* seeded noise and random disturbance: hold intervals must be resolvable at the start (noise.h) */
+    if (V(noise_sd) > 0.0 && !noise_resolves(c->d.time, V(noise_period)))
+        st = fmu_error(c, "noise_period = %g: at t = %g the noise index exceeds 2^53 (use a longer period or an "
+                       "earlier start time)", V(noise_period), c->d.time);
+    if (fmu_to_int(V(disturbance)) == DIST_RANDOM && !noise_resolves(c->d.time, V(d_period)))
+        st = fmu_error(c, "d_period = %g: at t = %g the disturbance index exceeds 2^53 (use a longer period or an "
+                       "earlier start time)", V(d_period), c->d.time);
     return st;
 }
 
@@ -72,13 +79,14 @@ void model_outputs(FmuInstance *c, const double *x)
     V(y) = (V(dead_time) > 0.0 && plant_delay(c)->n > 0) ? delay_value(plant_delay(c), t - V(dead_time)) : x[XI_x1];
     V(y_meas) = V(y);
     if (V(noise_sd) > 0.0)
-        V(y_meas) += V(noise_sd) * noise_normal((uint64_t)V(noise_seed), noise_index(t, V(noise_period)));
+        V(y_meas) += V(noise_sd) * noise_normal((uint64_t)fmu_to_int(V(noise_seed)), noise_index(t, V(noise_period)));
     V(D) = disturbance(c, t) + V(d_ext);
 }
 
 fmi2Status model_step_done(FmuInstance *c)
 {
     if (V(dead_time) > 0.0 && !delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time)))
-        return fmu_error(c, "dead time history: out of memory");
+        return fmu_error(c, "dead time history: cannot record x1 = %g at t = %.17g (not finite, or out of "
+                         "memory)", V(x1), c->d.time);
     return fmi2OK;
 }
