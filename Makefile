@@ -71,24 +71,46 @@ $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $(BUILD)/$(1)/$(1).so
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
-# the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind
-SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+# the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind.
+# With clang (preferred) the sanitizers include float-cast-overflow, which gcc's UBSan does not check.
+comma := ,
+FUZZ_CC := $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(CC))
+SANITIZE := -fsanitize=address,undefined$(if $(filter clang,$(FUZZ_CC)),$(comma)float-cast-overflow) \
+  -fno-sanitize-recover=all -fno-omit-frame-pointer
 define FUZZ_RULES
 $(BUILD)/fuzz/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
 	@mkdir -p $$(@D)
-	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
+	$(FUZZ_CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
 	  -Icontroller/common -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
 $(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
 	@mkdir -p $$(@D)
 	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
 	  -Icontroller/common -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
+# coverage-guided libFuzzer harness (clang only)
+$(BUILD)/libfuzzer/$(1): tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+	@mkdir -p $$(@D)
+	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi -I$$(DIR_$(1)) \
+	  -Icontroller/common -o $$@ tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $$(filter %.c,$$($(1)_SRC)) -lm
 endef
+LIBFUZZER_FLAGS := -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+  -fno-omit-frame-pointer
 $(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m))))
 FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m))
+LIBFUZZERS := $(foreach m,$(MODELS),$(BUILD)/libfuzzer/$(m))
 FUZZ_SEEDS ?= 1 2 3
 FUZZ_CALLS ?= 200000
+FUZZ_TIME ?= 300
 
-fuzz: $(FUZZERS)
+# libFuzzer FUZZ_TIME seconds per model (new inputs go to build/fuzz-corpus, the seeds stay untouched;
+# a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
+fuzz: $(LIBFUZZERS) $(FUZZERS)
+	@mkdir -p $(BUILD)/fuzz-artifacts
+	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; echo "== libFuzzer $$m, $(FUZZ_TIME) s"; \
+	  $(BUILD)/libfuzzer/$$m -max_total_time=$(FUZZ_TIME) -print_final_stats=1 \
+	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m \
+	    > $(BUILD)/fuzz-artifacts/$$m.log 2>&1; rc=$$?; \
+	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
+	    $(BUILD)/fuzz-artifacts/$$m.log; test $$rc -eq 0 || exit 1; done
 	@for m in $(MODELS); do for s in $(FUZZ_SEEDS); do $(BUILD)/fuzz/$$m $$s $(FUZZ_CALLS) || exit 1; done; done
 
 memcheck: $(foreach m,$(MODELS),$(BUILD)/memcheck/$(m))

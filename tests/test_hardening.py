@@ -313,14 +313,17 @@ def test_dead_time_is_exact_at_fine_steps_without_merging():
 # ---- coverage-guided fuzzing (short run; `make fuzz` runs long) --------------------------------------------
 
 @pytest.mark.parametrize("model", MODELS)
-def test_libfuzzer_short_run_finds_nothing(model):
-    """libFuzzer + ASan/UBSan (incl. float-cast-overflow) over FMI call sequences, from the seed corpus."""
+def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
+    """libFuzzer + ASan/UBSan (incl. float-cast-overflow) over FMI call sequences, from the seed corpus;
+    the harness aborts on a broken property, the sanitizers on any report: exit status 0 means none."""
     if shutil.which("clang") is None:
         pytest.skip("clang is not installed: apt-get install -y clang to run the libFuzzer harness")
     exe = LIBFUZZER / model
     subprocess.run(["make", "-s", str(exe.relative_to(ROOT))], cwd=ROOT, check=True, capture_output=True)
-    corpus = ROOT / "tests" / "fuzz" / "corpus" / model
-    p = subprocess.run([str(exe), "-runs=20000", "-seed=1", "-print_final_stats=1", str(corpus)],
+    seeds = ROOT / "tests" / "fuzz" / "corpus" / model
+    assert len(list(seeds.iterdir())) >= 5
+    p = subprocess.run([str(exe), "-runs=20000", "-seed=1", "-max_len=2048", "-print_final_stats=1",
+                        f"-artifact_prefix={tmp_path}/", str(tmp_path), str(seeds)],   # new units go to tmp
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-4000:]
-    assert "stat::number_of_executed_units" in p.stderr
+    assert "stat::number_of_executed_units: 20000" in p.stderr

@@ -106,6 +106,9 @@ void fmu_snapshot_write(const FmuInstance *c, char *buf);
  * apart from its error state. fmu_snapshot_check: the same validation, never loading. */
 fmi2Status fmu_snapshot_read(FmuInstance *c, const char *buf, size_t size);
 fmi2Status fmu_snapshot_check(FmuInstance *c, const char *buf, size_t size);
+/* Recompute the integrity hash of a snapshot of `size` bytes (the fuzzer uses it to get
+ * altered contents past the hash, to the value checks). */
+void fmu_snapshot_seal(char *buf, size_t size);
 
 /* Float-to-int conversion without undefined behaviour: Integer/Boolean variables hold validated
  * integers (fmi2Set*, FMU states), so this only guards: NaN -> 0, beyond int -> INT_MIN/INT_MAX. */

@@ -40,6 +40,13 @@ size_t fmu_snapshot_size(const FmuInstance *c)
     return sizeof(Header) + DATA_BYTES + extra_size(c);
 }
 
+void fmu_snapshot_seal(char *buf, size_t size)
+{
+    if (size < sizeof(Header)) return;
+    const uint64_t h = snapshot_hash(buf, size);
+    memcpy(buf + offsetof(Header, hash), &h, sizeof h);
+}
+
 void fmu_snapshot_write(const FmuInstance *c, char *buf)
 {
     const size_t size = fmu_snapshot_size(c);
@@ -61,8 +68,7 @@ void fmu_snapshot_write(const FmuInstance *c, char *buf)
     memcpy(p + 8 + 2 * sizeof(double), c->d.v, sizeof c->d.v);
     extra_write(c, buf + sizeof h + DATA_BYTES);
     memcpy(buf, &h, sizeof h);
-    h.hash = snapshot_hash(buf, size);
-    memcpy(buf, &h, sizeof h);
+    fmu_snapshot_seal(buf, size);
 }
 
 static bool known_mode(int32_t mode)

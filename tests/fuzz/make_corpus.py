@@ -1,0 +1,80 @@
+"""Write the seed corpus of the libFuzzer harness (tests/fuzz/fmi_libfuzzer.c) to tests/fuzz/corpus/<model>/.
+
+Each seed is a short, meaningful call sequence in the harness's byte encoding (op byte: bit 7 = slot,
+low nibble = operation); libFuzzer mutates from there. Run `python tests/fuzz/make_corpus.py` after
+changing the encoding.
+"""
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
+CORPUS = Path(__file__).resolve().parent / "corpus"
+
+# operation nibbles (fmi_libfuzzer.c, LLVMFuzzerTestOneInput)
+LIFECYCLE, SET, GET, STEP, ME, STATE, MISC, INIT, RESET = 0, 1, 3, 4, 7, 9, 11, 12, 13
+
+
+def instantiate(me: bool = False, slot: int = 0) -> bytes:
+    return bytes([slot << 7, 1 if me else 0])
+
+
+def init(slot: int = 0) -> bytes:
+    return bytes([slot << 7 | INIT, 0])
+
+
+def step(n: int, size_index: int = 1, slot: int = 0) -> bytes:
+    return bytes([slot << 7 | STEP, size_index, 1]) * n
+
+
+def get_all(slot: int = 0) -> bytes:
+    return bytes([slot << 7 | GET, 3])
+
+
+def set_real(vr_byte: int, value: float, slot: int = 0) -> bytes:
+    """fmi2SetReal of one variable (the vr_byte-th Real) to a raw double."""
+    return bytes([slot << 7 | SET, 0, 1, vr_byte, 1]) + struct.pack("<d", value) + bytes([0, 0])
+
+
+def state(op: int, k: int = 0, slot: int = 0) -> bytes:
+    return bytes([slot << 7 | STATE, k, op])
+
+
+def serialize_flip(at: int, mask: int, reseal: int, k: int = 0, slot: int = 0) -> bytes:
+    return state(3, k, slot) + bytes([0, 1, reseal]) + struct.pack("<H", at) + bytes([0, mask, 0, 1])
+
+
+def me(sel: int, *extra: int, slot: int = 0) -> bytes:
+    return bytes([slot << 7 | ME, 1, sel, *extra])
+
+
+SEEDS = {
+    "cs_life": instantiate() + init() + step(5) + get_all() + bytes([LIFECYCLE, 3]) + bytes([RESET, 0]),
+    "cs_state": instantiate() + init() + step(3) + state(0) + step(2) + state(1) + get_all(),
+    "cs_serialize_flip": instantiate() + init() + step(3) + state(0) + serialize_flip(100, 0x01, 0)
+                         + serialize_flip(90, 0x80, 1) + get_all(),
+    "cs_set_inputs": instantiate() + init() + set_real(0, 98.0) + step(4, 2) + set_real(1, float("nan"))
+                     + get_all(),
+    "cs_params_then_init": instantiate() + set_real(5, 0.0) + set_real(6, 1e300) + init() + get_all() + step(2),
+    "me_life": instantiate(me=True) + init() + me(7) + me(2) + me(0, 1, 3) + me(1, 3, 0, 0x80, 3, 0, 0x80, 3, 0, 0x80) + me(2)
+               + me(9, 1) + me(5) + me(6, 1),
+    "two_slots": instantiate() + instantiate(me=True, slot=1) + init() + init(slot=1) + step(2) + me(7, slot=1)
+                 + state(0) + state(0, slot=1) + serialize_flip(80, 0xFF, 1, slot=1) + state(1, 1, slot=1),
+    "big_start": instantiate() + bytes([LIFECYCLE, 0, 0, 0, 0, 9, 0, 9, 0, 3]) + bytes([LIFECYCLE, 1])
+                 + bytes([LIFECYCLE, 2]) + step(2) + get_all(),
+}
+
+
+def main() -> None:
+    """(Re)write every seed file of every model."""
+    for model in MODELS:
+        d = CORPUS / model
+        d.mkdir(parents=True, exist_ok=True)
+        for name, data in SEEDS.items():
+            (d / name).write_bytes(data)
+    print(f"{len(SEEDS)} seeds for each of {len(MODELS)} models in {CORPUS}")
+
+
+if __name__ == "__main__":
+    main()
