@@ -1,16 +1,20 @@
 /* Seeded property-based fuzzer of the FMI 2.0 API of one model, linked with the
- * model's sources (built with -fsanitize=address,undefined by `make fuzz`).
+ * model's sources (built with -fsanitize=address,undefined, plus float-cast-overflow when
+ * clang is available, by `make fuzz`; plain for valgrind by `make memcheck`). The
+ * coverage-guided libFuzzer harness fmi_libfuzzer.c complements it.
  *
  *   fmi_fuzz SEED CALLS     random call sequences; exit 1 on a broken property
  *   fmi_fuzz --cycles N     N instantiate / set up / step / snapshot / free cycles (for valgrind)
  *
- * Properties checked on every call:
+ * Properties, checked on the calls this program generates:
  *  - the status is fmi2OK, fmi2Discard or fmi2Error (never garbage, never fatal);
  *  - a call that is invalid by construction (NULL array, unknown value reference, non-finite value,
- *    non-positive / non-finite / huge step, wrong GUID, ...) returns fmi2Error or fmi2Discard;
+ *    non-positive / non-finite / huge step, tc not the FMU time, wrong GUID, corrupted serialized state,
+ *    ...) returns fmi2Error or fmi2Discard;
  *  - after fmi2Error the instance refuses work (setup, initialization, stepping, setting, mode changes)
  *    until fmi2Reset or fmi2SetFMUstate of a state taken before the error;
- *  - every value returned by a successful getter is finite.
+ *  - every Real value returned with fmi2OK (fmi2GetReal, fmi2GetDerivatives, fmi2GetContinuousStates,
+ *    fmi2GetRealStatus) is finite, and every fmi2GetBoolean value is 0 or 1.
  * Freeing the same instance twice is undefined in FMI (the pointer dangles) and is not generated;
  * fmi2FreeInstance(NULL) and freeing an FMU state twice (NULL after the first) are. */
 #include <math.h>
@@ -34,7 +38,7 @@ static uint64_t next(void)
 static int pick(int n) { return (int)(next() % (uint64_t)n); }
 static int chance(int percent) { return pick(100) < percent; }
 
-static long calls, errors_seen, failures;
+static long calls, errors_seen, failures, dead_calls;   /* dead: on an instance already in error */
 static int verbose;
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
@@ -68,9 +72,10 @@ static void fail(const char *what, int line)
 static fmi2Status check(Slot *s, fmi2Status st, int invalid, int work, int line)
 {
     calls++;
+    if (s && s->errored && work >= 0) dead_calls++;      /* work < 0: the recovering fmi2Reset */
     if (st != fmi2OK && st != fmi2Discard && st != fmi2Error) fail("status outside OK/Discard/Error", line);
     if (invalid && st == fmi2OK) fail("invalid call accepted", line);
-    if (s && work && s->errored && st != fmi2Error) fail("errored instance did work", line);
+    if (s && work > 0 && s->errored && st != fmi2Error) fail("errored instance did work", line);
     if (s && st == fmi2Error) { s->errored = 1; errors_seen++; }
     return st;
 }
@@ -176,7 +181,8 @@ static void get_values(Slot *s)
         if (CHECK(s, fmi2GetReal(s->c, vr, 1, rv), invalid, 0) == fmi2OK && !isfinite(rv[0]))
             fail("getter returned a non-finite value", __LINE__);
     } else if (type == FMU_INTEGER) CHECK(s, fmi2GetInteger(s->c, vr, 1, iv), invalid, 0);
-    else CHECK(s, fmi2GetBoolean(s->c, vr, 1, iv), invalid, 0);
+    else if (CHECK(s, fmi2GetBoolean(s->c, vr, 1, iv), invalid, 0) == fmi2OK && iv[0] != 0 && iv[0] != 1)
+        fail("fmi2GetBoolean returned neither 0 nor 1", __LINE__);
 }
 
 static void do_step(Slot *s)
@@ -210,7 +216,11 @@ static void model_exchange(Slot *s)
             for (size_t i = 0; i < nx; i++)
                 if (!isfinite(dx[i])) fail("non-finite derivative", __LINE__);
         break;
-    case 3: CHECK(s, fmi2GetContinuousStates(s->c, x, nx), wrong || bad_nx, 0); break;
+    case 3:
+        if (CHECK(s, fmi2GetContinuousStates(s->c, x, nx), wrong || bad_nx, 0) == fmi2OK)
+            for (size_t i = 0; i < nx; i++)
+                if (!isfinite(x[i])) fail("non-finite continuous state", __LINE__);
+        break;
     case 4: {
         size_t ni = (size_t)pick(2);
         CHECK(s, fmi2GetEventIndicators(s->c, x, ni), wrong || ni != 0, 0);
@@ -257,17 +267,17 @@ static void fmu_state(Slot *s)
         if (CHECK(s, fmi2SerializeFMUstate(s->c, s->state[k], buf, truncated ? size / 2 : size), truncated, 0)
             == fmi2OK) {
             int corrupt = chance(30);
-            if (corrupt) buf[pick((int)(size < 64 ? size : 64))] ^= (fmi2Byte)(1 + pick(255));
+            if (corrupt) buf[pick((int)size)] ^= (fmi2Byte)(1 + pick(255));
             size_t n = chance(10) ? size - 1 : size;
             fmi2FMUstate fresh = NULL;
-            fmi2Status st = CHECK(s, fmi2DeSerializeFMUstate(s->c, buf, n, &fresh), n != size, 0);
+            /* one changed byte always changes the FNV-1a hash of the state: must be refused */
+            fmi2Status st = CHECK(s, fmi2DeSerializeFMUstate(s->c, buf, n, &fresh), n != size || corrupt, 0);
             if (st == fmi2OK && fresh) {
                 int other = pick(STATES);
                 if (s->state[other]) CHECK(NULL, fmi2FreeFMUstate(s->c, &s->state[other]), 0, 0);
                 s->state[other] = fresh;
                 s->state_errored[other] = s->state_errored[k];   /* the header holds no mode: same data */
             }
-            (void)corrupt;
         }
         free(buf);
     }
@@ -286,7 +296,9 @@ static void misc(Slot *s)
     case 2: CHECK(s, fmi2SetDebugLogging(s->c, fmi2False, 3, NULL), 1, 0); break;
     case 3: {
         int null = chance(10);
-        CHECK(s, fmi2GetRealStatus(s->c, fmi2LastSuccessfulTime, null ? NULL : &r), null, 0);
+        if (CHECK(s, fmi2GetRealStatus(s->c, fmi2LastSuccessfulTime, null ? NULL : &r), null, 0) == fmi2OK &&
+            !isfinite(r))
+            fail("fmi2GetRealStatus returned a non-finite time", __LINE__);
         break;
     }
     case 4: CHECK(s, fmi2GetBooleanStatus(s->c, (fmi2StatusKind)pick(4), &i), 0, 0); break;
@@ -338,8 +350,8 @@ static int fuzz(uint64_t seed, long n)
     while (calls < n) {
         Slot *s = &slots[pick(SLOTS)];
         if (!s->c) { instantiate(s); continue; }
-        if (s->errored && chance(40)) {                  /* recover often, to reach deeper states */
-            if (CHECK(s, fmi2Reset(s->c), 0, 0) == fmi2OK) { s->errored = 0; s->time = 0.0; }
+        if (s->errored && chance(90)) {                  /* recover mostly: calls go to live instances */
+            if (CHECK(s, fmi2Reset(s->c), 0, -1) == fmi2OK) { s->errored = 0; s->time = 0.0; }
             continue;
         }
         switch (pick(10)) {
@@ -355,8 +367,9 @@ static int fuzz(uint64_t seed, long n)
     }
     for (int i = 0; i < SLOTS; i++)
         if (slots[i].c) free_slot(&slots[i]);
-    printf("%s seed %llu: %ld calls, %ld fmi2Error returns, %ld broken properties\n", MODEL_IDENTIFIER,
-           (unsigned long long)seed, calls, errors_seen, failures);
+    printf("%s seed %llu: %ld calls, %ld fmi2Error returns, %.1f %% of calls on instances in error state, "
+           "%ld broken properties\n", MODEL_IDENTIFIER, (unsigned long long)seed, calls, errors_seen,
+           100.0 * (double)dead_calls / (double)(calls ? calls : 1), failures);
     return failures ? 1 : 0;
 }
 

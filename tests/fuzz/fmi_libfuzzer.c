@@ -92,12 +92,22 @@ typedef struct {
     int state_errored[STATES];
 } Slot;
 
+/* statistics over the whole run, printed at exit with FUZZ_STATS=1 (not part of any property) */
+static unsigned long long n_calls, n_dead_calls;
+static void print_stats(void)
+{
+    fprintf(stderr, "%s: %llu FMI calls, %.1f %% on instances in error state\n", MODEL_IDENTIFIER, n_calls,
+            100.0 * (double)n_dead_calls / (double)(n_calls ? n_calls : 1));
+}
+
 static fmi2Status check(Slot *s, fmi2Status st, int must_fail, int work, int line)
 {
+    n_calls++;
+    if (s && s->errored == 1 && work >= 0) n_dead_calls++;   /* work < 0: the recovering fmi2Reset */
     if (st != fmi2OK && st != fmi2Warning && st != fmi2Discard && st != fmi2Error && st != fmi2Fatal)
         broken("status outside OK/Warning/Discard/Error/Fatal", line);
     if (must_fail && st == fmi2OK) broken("invalid call accepted", line);
-    if (s && work && s->errored == 1 && st != fmi2Error) broken("instance in error state did work", line);
+    if (s && work > 0 && s->errored == 1 && st != fmi2Error) broken("instance in error state did work", line);
     if (s && st == fmi2Error) s->errored = 1;
     return st;
 }
@@ -151,7 +161,7 @@ static void initialize(Slot *s, double t0)
 
 static void reset(Slot *s)
 {
-    if (CHECK(s, fmi2Reset(s->c), 0, 0) == fmi2OK) { s->errored = 0; s->time = 0.0; }
+    if (CHECK(s, fmi2Reset(s->c), 0, -1) == fmi2OK) { s->errored = 0; s->time = 0.0; }
 }
 
 static void lifecycle(Slot *s, Input *in)
@@ -358,6 +368,14 @@ static void misc(Slot *s, Input *in)
     }
 }
 
+int LLVMFuzzerInitialize(int *argc, char ***argv);
+int LLVMFuzzerInitialize(int *argc, char ***argv)
+{
+    (void)argc; (void)argv;
+    if (getenv("FUZZ_STATS")) atexit(print_stats);
+    return 0;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -368,9 +386,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         unsigned op = u8(&in);
         Slot *s = &slots[(op >> 7) & 1];
         if (!s->c) { instantiate(s, &in); continue; }
-        if (s->errored == 1 && (op & 0x60) != 0x60) {       /* recover (3 of 4): keep the calls on live work */
+        if (s->errored == 1 && (op & 0x70) != 0x70) {       /* recover (7 of 8): keep the calls on live work */
             reset(s);
-            if (op & 0x10) initialize(s, 0.0);
+            if (op & 0x20) initialize(s, 0.0);
         }
         switch (op & 0xF) {
         case 0: lifecycle(s, &in); break;
