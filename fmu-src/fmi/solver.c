@@ -64,8 +64,9 @@ static void rk4(FmuInstance *c, double t, double h, double *x)
     for (int i = 0; i < FMU_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-/* Worst-case work of one fmi2DoStep: 1e7 RK4 sub-steps, measured at 0.5-1.3 s on one core
- * (tests/fuzz/worst_step.py prints the figure per model); larger steps are refused. */
+/* Worst-case work of one fmi2DoStep: 1e7 RK4 sub-steps; larger steps are refused. Measured
+ * (tests/fuzz/worst_step.py, one core of a loaded 2-core machine): plant 0.4 s (0.7 s with dead
+ * time, noise and random disturbance), Pid 1.2 s, HgoSmcDsc 1.6 s, BacksteppingSmc 1.9 s. */
 #define FMU_MAX_SUBSTEPS 1e7
 
 fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
