@@ -327,3 +327,96 @@ def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-4000:]
     assert "stat::number_of_executed_units: 20000" in p.stderr
+
+
+# ---- units declared in the model's table (issue 13) --------------------------------------------------------
+
+# SI value of each symbol of our unit names: (factor, exponents kg m s A K mol cd rad); rev = 2 pi rad
+_SYMBOLS = {
+    "1": (1.0, {}), "s": (1.0, {"s": 1}), "ms": (1e-3, {"s": 1}), "min": (60.0, {"s": 1}), "h": (3600.0, {"s": 1}),
+    "Hz": (1.0, {"s": -1}), "rad": (1.0, {"rad": 1}), "rpm": (2 * math.pi / 60.0, {"rad": 1, "s": -1}),
+    "L": (1e-3, {"m": 3}), "m": (1.0, {"m": 1}),
+}
+_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def _si(name: str) -> tuple[float, dict]:
+    """Independent reading of a unit name like 'L/min/s2', 'min/(L.s)', 'min.s/L', 'm3/h': SI factor, exponents."""
+    import re
+
+    def product(text: str, sign: int, acc: list) -> None:
+        for token in text.split("."):
+            sym, exp = re.fullmatch(r"([A-Za-z]+|1)(\d*)", token).groups()
+            e = sign * (int(exp) if exp else 1)
+            f, dims = _SYMBOLS[sym]
+            acc[0] *= f ** e
+            for k, v in dims.items():
+                acc[1][k] = acc[1].get(k, 0) + v * e
+
+    acc = [1.0, {}]
+    parts = name.split("/")
+    product(parts[0], 1, acc)
+    for p in parts[1:]:
+        product(p.strip("()"), -1, acc)
+    return acc[0], {k: v for k, v in acc[1].items() if v}
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_unit_definitions_match_an_independent_reading_of_the_unit_names(model):
+    from fmpy import read_model_description
+    from fmuutil import fmu_path
+    md = read_model_description(str(fmu_path(model)))
+    defined = {u.name: u for u in md.unitDefinitions}
+    used = {v.unit for v in md.modelVariables if v.type == "Real"}
+    assert used and used <= set(defined), used - set(defined)
+    for name, u in defined.items():
+        factor, dims = _si(name)
+        assert {k: getattr(u.baseUnit, k) for k in _BASE if getattr(u.baseUnit, k)} == dims, name
+        assert u.baseUnit.factor == pytest.approx(factor, rel=1e-15) and u.baseUnit.offset == 0.0, name
+        for d in u.displayUnits:                         # display = factor * value: same dimension, ratio
+            d_factor, d_dims = _si(d.name)
+            assert d_dims == dims, (name, d.name)
+            assert d.factor == pytest.approx(factor / d_factor, rel=1e-14), (name, d.name)
+
+
+def test_flows_have_litres_per_hour_and_speeds_radians_per_second_as_display_units():
+    from fmpy import read_model_description
+    from fmuutil import fmu_path
+    md = read_model_description(str(fmu_path("GlueDosingPlant")))
+    shown = {u.name: {d.name: d.factor for d in u.displayUnits} for u in md.unitDefinitions}
+    assert shown["L/min"]["L/h"] == 60.0 and shown["rpm"]["rad/s"] == pytest.approx(math.pi / 30.0)
+
+
+_MINI_CONFIG = """
+#define MODEL_IDENTIFIER "UnitProbe"
+#define MODEL_DESCRIPTION "probe"
+#define MODEL_SOLVER_STEP 1e-3
+#define MODEL_STOP_TIME 1.0
+#define MODEL_STEP_SIZE 1e-3
+{units}
+#define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) P(length, 1.0, 0.0, 2.0, "furlong", "a length")
+"""
+
+
+@pytest.mark.parametrize("units, ok", [
+    ("", False),
+    ('#define MODEL_UNITS(U, DU) U("furlong", 0, 1, 0, 0, 0, 0, 0, 0, 201.168, 0.0) DU("furlong", "m", 201.168, 0.0)',
+     True),
+    ('#define MODEL_UNITS(U, DU) U("furlong", 0, 1, 0, 0, 0, 0, 0, 0, 201.168, 0.0) DU("mile", "m", 1609.3, 0.0)',
+     False),
+])
+def test_generator_takes_units_from_the_model_and_refuses_undeclared_ones(tmp_path, units, ok):
+    """gen_md reads MODEL_UNITS of the model's config.h: an undeclared unit (or a display unit of one) fails the
+    build with a message naming it; a declared one is written with its base unit and display unit."""
+    (tmp_path / "config.h").write_text(_MINI_CONFIG.replace("{units}", units))
+    exe = tmp_path / "gen_md"
+    fmi = ROOT / "fmu-src" / "fmi"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi}", f"-I{tmp_path}", "-o", str(exe),
+                    str(fmi / "gen_md.c"), str(fmi / "variables.c"), "-lm"], check=True)
+    p = subprocess.run([str(exe)], capture_output=True, text=True)
+    if ok:
+        assert p.returncode == 0, p.stderr
+        assert '<Unit name="furlong">' in p.stdout and '<BaseUnit m="1" factor="201.168"/>' in p.stdout
+        assert '<DisplayUnit name="m" factor="201.168"/>' in p.stdout
+    else:
+        assert p.returncode != 0 and ("furlong" in p.stderr or "mile" in p.stderr), p.stderr

@@ -3,6 +3,20 @@
 #ifndef CONTROLLER_VARS_H
 #define CONTROLLER_VARS_H
 
+/* units of the controllers beyond the layer's (fmu-src/fmi/units.h); 1 L/min = 1/60000 m3/s.
+ * A controller needing more units #undefs MODEL_UNITS and extends CONTROLLER_UNITS. */
+#define CONTROLLER_UNITS(U, DU) \
+    U("L/min", 0, 3, -1, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    DU("L/min", "L/h", 60.0, 0.0) \
+    DU("L/min", "m3/h", 0.06, 0.0) \
+    U("L/min/s", 0, 3, -2, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/s2", 0, 3, -3, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/s3", 0, 3, -4, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("min/L", 0, -3, 1, 0, 0, 0, 0, 0, 60000.0, 0.0) \
+    U("min/(L.s)", 0, -3, 0, 0, 0, 0, 0, 0, 60000.0, 0.0) \
+    U("min.s/L", 0, -3, 2, 0, 0, 0, 0, 0, 60000.0, 0.0)
+#define MODEL_UNITS(U, DU) CONTROLLER_UNITS(U, DU)
+
 /* measured flow, reference, optional 3rd-order reference prefilter */
 #define REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     IN(y, 0.0, -FMU_INF, FMU_INF, "L/min", "Measured glue flow y") \

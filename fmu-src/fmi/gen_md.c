@@ -6,31 +6,18 @@
 #include <stdlib.h>
 #include <string.h>
 #include "variables.h"
+#include "units.h"
 
-typedef struct { const char *name; int kg, m, s, rad; double factor; } Unit;
+typedef struct { const char *name; int kg, m, s, A, K, mol, cd, rad; double factor, offset; } Unit;
+typedef struct { const char *unit, *name; double factor, offset; } DisplayUnit;
 
-/* SI decomposition of every unit the models use (1 L/min = 1/60000 m3/s). */
-static const Unit units[] = {
-    { "1", 0, 0, 0, 0, 1.0 },
-    { "s", 0, 0, 1, 0, 1.0 },
-    { "1/s", 0, 0, -1, 0, 1.0 },
-    { "1/s2", 0, 0, -2, 0, 1.0 },
-    { "1/s3", 0, 0, -3, 0, 1.0 },
-    { "rad/s", 0, 0, -1, 1, 1.0 },
-    { "Hz", 0, 0, -1, 0, 1.0 },
-    { "Hz/s", 0, 0, -2, 0, 1.0 },
-    { "rpm", 0, 0, -1, 1, 0.10471975511965977 },
-    { "rpm/s", 0, 0, -2, 1, 0.10471975511965977 },
-    { "rpm/Hz", 0, 0, 0, 1, 0.10471975511965977 },
-    { "L/min", 0, 3, -1, 0, 1.0 / 60000.0 },
-    { "L/min/s", 0, 3, -2, 0, 1.0 / 60000.0 },
-    { "L/min/s2", 0, 3, -3, 0, 1.0 / 60000.0 },
-    { "L/min/s3", 0, 3, -4, 0, 1.0 / 60000.0 },
-    { "L/min/rpm", 0, 3, 0, -1, 1.0 / 60000.0 / 0.10471975511965977 },
-    { "min/L", 0, -3, 1, 0, 60000.0 },
-    { "min/(L.s)", 0, -3, 0, 0, 60000.0 },
-    { "min.s/L", 0, -3, 2, 0, 60000.0 },
-};
+/* the units of the layer and of the model (units.h, the model's MODEL_UNITS) */
+#define UNIT_(name, kg, m, s, A, K, mol, cd, rad, factor, offset) \
+    { name, kg, m, s, A, K, mol, cd, rad, factor, offset },
+#define DISPLAY_(unit, name, factor, offset) { unit, name, factor, offset },
+#define SKIP_(...)
+static const Unit units[] = { FMU_ALL_UNITS(UNIT_, SKIP_) };
+static const DisplayUnit display_units[] = { FMU_ALL_UNITS(SKIP_, DISPLAY_) { NULL, NULL, 0.0, 0.0 } };
 #define NUNITS (sizeof units / sizeof units[0])
 
 static void die(const char *what, const char *name)
@@ -43,8 +30,23 @@ static const Unit *find_unit(const char *name)
 {
     for (size_t i = 0; i < NUNITS; i++)
         if (strcmp(units[i].name, name) == 0) return &units[i];
-    die("unit not in the unit table of gen_md.c", name);
+    die("unit declared neither in the layer (units.h) nor in the model's MODEL_UNITS", name);
     return NULL;
+}
+
+/* declarations are consistent: unique unit names, display units of declared units, unique per unit */
+static void check_units(void)
+{
+    for (size_t i = 0; i < NUNITS; i++)
+        for (size_t j = i + 1; j < NUNITS; j++)
+            if (strcmp(units[i].name, units[j].name) == 0) die("unit declared twice", units[i].name);
+    for (const DisplayUnit *d = display_units; d->unit; d++) {
+        find_unit(d->unit);
+        if (!(d->factor != 0.0)) die("display unit with factor 0", d->name);
+        for (const DisplayUnit *e = d + 1; e->unit; e++)
+            if (strcmp(d->unit, e->unit) == 0 && strcmp(d->name, e->name) == 0)
+                die("display unit declared twice", d->name);
+    }
 }
 
 static void xml_text(const char *s)
@@ -128,7 +130,8 @@ int main(void)
            "    canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n",
            MODEL_IDENTIFIER);
 
-    /* units actually used, in table order */
+    /* units actually used, in declaration order, with their display units */
+    check_units();
     printf("  <UnitDefinitions>\n");
     for (size_t u = 0; u < NUNITS; u++) {
         int used = 0;
@@ -138,17 +141,25 @@ int main(void)
         const Unit *x = &units[u];
         printf("    <Unit name=\"");
         xml_text(x->name);
-        printf("\"><BaseUnit");
-        if (x->kg) printf(" kg=\"%d\"", x->kg);
-        if (x->m) printf(" m=\"%d\"", x->m);
-        if (x->s) printf(" s=\"%d\"", x->s);
-        if (x->rad) printf(" rad=\"%d\"", x->rad);
-        if (x->factor != 1.0) {
-            char buf[40];
-            shortest(buf, sizeof buf, x->factor);
-            printf(" factor=\"%s\"", buf);
+        printf("\">\n      <BaseUnit");
+        const struct { const char *attr; int exponent; } base[] = {
+            { "kg", x->kg }, { "m", x->m }, { "s", x->s }, { "A", x->A }, { "K", x->K }, { "mol", x->mol },
+            { "cd", x->cd }, { "rad", x->rad } };
+        for (size_t k = 0; k < sizeof base / sizeof base[0]; k++)
+            if (base[k].exponent) printf(" %s=\"%d\"", base[k].attr, base[k].exponent);
+        if (x->factor != 1.0) number_attr("factor", x->factor);
+        if (x->offset != 0.0) number_attr("offset", x->offset);
+        printf("/>\n");
+        for (const DisplayUnit *d = display_units; d->unit; d++) {
+            if (strcmp(d->unit, x->name) != 0) continue;
+            printf("      <DisplayUnit name=\"");
+            xml_text(d->name);
+            printf("\"");
+            if (d->factor != 1.0) number_attr("factor", d->factor);
+            if (d->offset != 0.0) number_attr("offset", d->offset);
+            printf("/>\n");
         }
-        printf("/></Unit>\n");
+        printf("    </Unit>\n");
     }
     printf("  </UnitDefinitions>\n");
 

@@ -23,6 +23,25 @@
 #define MODEL_HAS_STEP_DONE 1     /* records the flow history of the dead time */
 #define MODEL_HAS_EXTRA_STATE 1   /* the dead-time history (plant_extra.c) */
 
+/* units beyond the layer's (fmu-src/fmi/units.h): U(name, kg, m, s, A, K, mol, cd, rad, factor, offset),
+ * DU(unit, display name, factor, offset); 1 L/min = 1/60000 m3/s, 1 rpm = 2 pi / 60 rad/s */
+#define PLANT_RPM 0.10471975511965977
+#define MODEL_UNITS(U, DU) \
+    U("Hz", 0, 0, -1, 0, 0, 0, 0, 0, 1.0, 0.0) \
+    DU("Hz", "1/min", 60.0, 0.0) \
+    U("Hz/s", 0, 0, -2, 0, 0, 0, 0, 0, 1.0, 0.0) \
+    U("rpm", 0, 0, -1, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    DU("rpm", "rad/s", PLANT_RPM, 0.0) \
+    U("rpm/s", 0, 0, -2, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    U("rpm/Hz", 0, 0, 0, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    U("L/min", 0, 3, -1, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    DU("L/min", "L/h", 60.0, 0.0) \
+    DU("L/min", "m3/h", 0.06, 0.0) \
+    U("L/min/s", 0, 3, -2, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/s2", 0, 3, -3, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/s3", 0, 3, -4, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/rpm", 0, 3, 0, 0, 0, 0, 0, -1, 1.0 / 60000.0 / PLANT_RPM, 0.0)
+
 enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
