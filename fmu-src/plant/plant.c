@@ -28,23 +28,27 @@ static double dead_zone(double u, double w)
     return fabs(u) <= w ? 0.0 : u - copysign(w, u);
 }
 
+/* Parameters; in initialization mode also the start conditions (not invariants: RK4 may overshoot the
+ * frequency limits slightly, and the noise index is clamped at later times, so a restored FMU state of a
+ * later time is not refused for them). */
 fmi2Status model_check(FmuInstance *c)
 {
+    const bool init = c->d.mode == FMU_INIT;
     fmi2Status st = fmi2OK;
     if (V(K_v) == 0.0) st = fmu_error(c, "K_v = 0: the converter gain must not be zero (g == 0)");
     if (V(K_d) == 0.0) st = fmu_error(c, "K_d = 0: the motor gain must not be zero (g == 0)");
     if (V(K_b) == 0.0) st = fmu_error(c, "K_b = 0: the pump-channel gain must not be zero (g == 0)");
     if (V(limit_range) != 0.0 && !(V(f_min) < V(f_max)))
         st = fmu_error(c, "f_min = %g must be below f_max = %g", V(f_min), V(f_max));
-    if (V(limit_range) != 0.0 && (V(converter_freq) < V(f_min) || V(converter_freq) > V(f_max)))
+    if (init && V(limit_range) != 0.0 && (V(converter_freq) < V(f_min) || V(converter_freq) > V(f_max)))
         st = fmu_error(c, "converter_freq = %g starts outside [f_min, f_max]", V(converter_freq));
     if (V(dead_time) > 0.0 && c->type == fmi2ModelExchange)
         st = fmu_error(c, "dead_time = %g: the transport delay is available in Co-Simulation only", V(dead_time));
     /* seeded noise and random disturbance: hold intervals must be resolvable at the start (noise.h) */
-    if (V(noise_sd) > 0.0 && !noise_resolves(c->d.time, V(noise_period)))
+    if (init && V(noise_sd) > 0.0 && !noise_resolves(c->d.time, V(noise_period)))
         st = fmu_error(c, "noise_period = %g: at t = %g the noise index exceeds 2^53 (use a longer period or an "
                        "earlier start time)", V(noise_period), c->d.time);
-    if (fmu_to_int(V(disturbance)) == DIST_RANDOM && !noise_resolves(c->d.time, V(d_period)))
+    if (init && fmu_to_int(V(disturbance)) == DIST_RANDOM && !noise_resolves(c->d.time, V(d_period)))
         st = fmu_error(c, "d_period = %g: at t = %g the disturbance index exceeds 2^53 (use a longer period or an "
                        "earlier start time)", V(d_period), c->d.time);
     return st;

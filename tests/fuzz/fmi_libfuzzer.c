@@ -15,7 +15,8 @@
  *  - after fmi2Error the instance refuses work (setup, initialization, doStep, set*, ME mode and
  *    state changes, terminate) until fmi2Reset or fmi2SetFMUstate of a state taken before the error;
  *  - a non-finite value for fmi2SetReal / doStep / SetTime / SetContinuousStates is refused;
- *  - a serialization with exactly one changed byte is refused (FNV-1a changes for any single byte).
+ *  - a serialization with exactly one changed byte is refused (FNV-1a changes for any single byte);
+ *  - a state taken with fmi2GetFMUstate, and its unchanged serialization, are accepted again. 
  * To spend the calls on live instances, an instance that returned fmi2Error is reset (and mostly
  * initialized again) before the next call unless the next operation byte asks to keep it. */
 #include <math.h>
@@ -312,6 +313,7 @@ static void serialized(Slot *s, Input *in, int k)
     fmi2FMUstate fresh = NULL;
     int single_flip = changed == 1 && !reseal;
     fmi2Status st = CHECK(s, fmi2DeSerializeFMUstate(s->c, buf, n, &fresh), n != size || single_flip, 0);
+    if (st != fmi2OK && n == size && !changed) broken("an unchanged serialized state was refused", __LINE__);
     free(buf);
     if (st != fmi2OK || !fresh) return;
     int other = u8(in) % STATES;
@@ -329,7 +331,9 @@ static void fmu_state(Slot *s, Input *in)
         break;
     case 1:
         if (s->state[k]) {
-            if (CHECK(s, fmi2SetFMUstate(s->c, s->state[k]), 0, 0) == fmi2OK) s->errored = s->state_errored[k];
+            fmi2Status st = CHECK(s, fmi2SetFMUstate(s->c, s->state[k]), 0, 0);
+            if (st == fmi2OK) s->errored = s->state_errored[k];
+            else if (s->state_errored[k] != -1) broken("a state taken by fmi2GetFMUstate was refused", __LINE__);
         } else {
             CHECK(s, fmi2SetFMUstate(s->c, NULL), 1, 0);
         }
