@@ -31,7 +31,7 @@ EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp container fuzz memcheck clean
+.PHONY: all venv fmus run test bench ssp container fuzz fuzz-coverage memcheck clean
 all: fmus
 
 venv: $(STAMP)
@@ -112,6 +112,24 @@ fuzz: $(LIBFUZZERS) $(FUZZERS)
 	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
 	    $(BUILD)/fuzz-artifacts/$$m.log; test $$rc -eq 0 || exit 1; done
 	@for m in $(MODELS); do for s in $(FUZZ_SEEDS); do $(BUILD)/fuzz/$$m $$s $(FUZZ_CALLS) || exit 1; done; done
+
+# line coverage of the layer and the model reached by the fuzz corpus (seeds + build/fuzz-corpus of make fuzz)
+define FUZZCOV_RULES
+$(BUILD)/fuzzcov/$(1): tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $(LAYER_H) $$($(1)_SRC) $(STAMP)
+	@mkdir -p $$(@D)
+	clang -std=c99 -O1 -g -fsanitize=fuzzer -fprofile-instr-generate -fcoverage-mapping -I$$(FMI_INC) \
+	  -Ifmu-src/fmi -I$$(DIR_$(1)) -Icontroller/common -o $$@ tests/fuzz/fmi_libfuzzer.c $(LAYER_C) \
+	  $$(filter %.c,$$($(1)_SRC)) -lm
+endef
+$(foreach m,$(MODELS),$(eval $(call FUZZCOV_RULES,$(m))))
+fuzz-coverage: $(foreach m,$(MODELS),$(BUILD)/fuzzcov/$(m))
+	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; \
+	  LLVM_PROFILE_FILE=$(BUILD)/fuzzcov/$$m.profraw $(BUILD)/fuzzcov/$$m -runs=0 \
+	    $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m > /dev/null 2>&1 || exit 1; \
+	  llvm-profdata merge -sparse -o $(BUILD)/fuzzcov/$$m.profdata $(BUILD)/fuzzcov/$$m.profraw; \
+	  echo "== $$m: line coverage by the fuzz corpus"; \
+	  llvm-cov report $(BUILD)/fuzzcov/$$m -instr-profile=$(BUILD)/fuzzcov/$$m.profdata \
+	    -ignore-filename-regex='tests/fuzz' | sed 's/ \{2,\}/  /g' | cut -c1-200; done
 
 memcheck: $(foreach m,$(MODELS),$(BUILD)/memcheck/$(m))
 	@for m in $(MODELS); do \

@@ -101,9 +101,12 @@ static void print_stats(void)
             100.0 * (double)n_dead_calls / (double)(n_calls ? n_calls : 1));
 }
 
+static int trace;                 /* FUZZ_TRACE=1: print every call's line and status */
+
 static fmi2Status check(Slot *s, fmi2Status st, int must_fail, int work, int line)
 {
     n_calls++;
+    if (trace) fprintf(stderr, "fmi_libfuzzer.c:%d -> %d\n", line, (int)st);
     if (s && s->errored == 1 && work >= 0) n_dead_calls++;   /* work < 0: the recovering fmi2Reset */
     if (st != fmi2OK && st != fmi2Warning && st != fmi2Discard && st != fmi2Error && st != fmi2Fatal)
         broken("status outside OK/Warning/Discard/Error/Fatal", line);
@@ -377,6 +380,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc; (void)argv;
     if (getenv("FUZZ_STATS")) atexit(print_stats);
+    trace = getenv("FUZZ_TRACE") != NULL;
     return 0;
 }
 
