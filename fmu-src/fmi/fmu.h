@@ -66,8 +66,9 @@ void model_extra_free(FmuInstance *c);          /* fmi2FreeInstance */
 size_t model_extra_size(const FmuInstance *c);  /* bytes of its serialization */
 void model_extra_write(const FmuInstance *c, char *buf);
 /* validate and load; on failure return fmi2Error after fmu_error() and leave the model's data unchanged.
- * The layer calls it on a scratch instance (extra from model_extra_create, d = the candidate state),
- * so c->d is the state being restored. */
+ * The layer calls it on a scratch instance (extra from model_extra_create + model_extra_reset, d = the
+ * candidate state, so c->d is the state being restored) and, once everything passed, moves the scratch's
+ * extra pointer into the live instance: the extra data must not point back to its instance. */
 fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size);
 
 /* ---- services of the layer ----------------------------------------------- */
