@@ -26,7 +26,10 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     const double tc = currentCommunicationPoint, h = communicationStepSize;
     if (!isfinite(h) || h <= 0.0)
         return fmu_error(c, "fmi2DoStep: communicationStepSize = %g must be finite and > 0", h);
-    if (!isfinite(tc) || !isfinite(tc + h) || fabs(tc - c->d.time) > 1e-9 * fmax(1.0, fabs(c->d.time)))
+    if (isfinite(tc) && !isfinite(tc + h))
+        return fmu_error(c, "fmi2DoStep: currentCommunicationPoint + communicationStepSize = %g + %g overflows",
+                         tc, h);
+    if (!isfinite(tc) || fabs(tc - c->d.time) > 1e-9 * fmax(1.0, fabs(c->d.time)))
         return fmu_error(c, "fmi2DoStep: currentCommunicationPoint = %.17g does not match the FMU time %.17g",
                          tc, c->d.time);
     if (c->d.stop_defined && tc + h > c->d.stop_time + 1e-9 * fmax(1.0, fabs(c->d.stop_time)))
