@@ -246,6 +246,20 @@ def test_forged_states_with_a_valid_hash_pass_only_the_content_checks(what):
     src.free(); target.free()
 
 
+def test_a_state_with_huge_but_finite_states_can_be_restored():
+    """States have no declared bounds: 1e301 (finite, set through fmi2SetContinuousStates) round-trips."""
+    inst = in_init("GlueDosingPlant", kind="ME")
+    inst.fmu.exitInitializationMode()
+    inst.fmu.enterContinuousTimeMode()
+    inst.raw("fmi2SetContinuousStates", (ctypes.c_double * 3)(1e301, -1e301, 1e301), ctypes.c_size_t(3))
+    dx = (ctypes.c_double * 3)()
+    inst.raw("fmi2GetDerivatives", dx, ctypes.c_size_t(3))
+    assert all(math.isfinite(v) for v in dx)
+    blob = bytes(inst.fmu.serializeFMUstate(inst.fmu.getFMUstate()))
+    assert deserialize_status(inst, blob) == 0
+    inst.free()
+
+
 class _Snapshot(ctypes.Structure):
     """fmi2FMUstate of the layer: { size_t size; char bytes[]; } (fmi2_common.c)."""
     _fields_ = [("size", ctypes.c_size_t)]

@@ -77,8 +77,9 @@ static bool known_mode(int32_t mode)
            mode == FMU_CONT || mode == FMU_TERMINATED || mode == FMU_ERROR;
 }
 
-/* The same rules as fmi2Set* (finite, within [min, max], Integer integral, Boolean 0/1),
- * applied to every variable; calculated ones must be finite. */
+/* The same rules as fmi2Set* (finite, within the declared [min, max], Integer integral, Boolean 0/1),
+ * applied to every variable; +-FMU_INF means no bound (states and outputs may hold any finite value,
+ * e.g. 1e308 set by fmi2SetContinuousStates). */
 static fmi2Status check_values(FmuInstance *c, const double *v)
 {
     for (int i = 0; i < FMU_NVARS; i++) {
@@ -89,7 +90,7 @@ static fmi2Status check_values(FmuInstance *c, const double *v)
             return fmu_error(c, "FMU state: Boolean %s = %g is neither 0 nor 1", var->name, x);
         if (var->type == FMU_INTEGER && x != floor(x))
             return fmu_error(c, "FMU state: Integer %s = %.17g is not an integer", var->name, x);
-        if (var->type != FMU_BOOLEAN && (x < var->min || x > var->max))
+        if (var->type != FMU_BOOLEAN && ((var->min > -FMU_INF && x < var->min) || (var->max < FMU_INF && x > var->max)))
             return fmu_error(c, "FMU state: %s = %.17g is outside its range [%g, %g]", var->name, x, var->min,
                              var->max);
     }
