@@ -355,7 +355,7 @@ static void misc(Slot *s, Input *in)
     fmi2Boolean b;
     fmi2Status st;
     const char *cats[] = { "logEvents", "logStatusError", "nope" };
-    switch (u8(in) % 9) {
+    switch (u8(in) % 12) {
     case 0: CHECK(s, fmi2SetDebugLogging(s->c, u8(in) & 1, (size_t)(u8(in) % 4), cats), 0, 0); break;
     case 1:
         if (CHECK(s, fmi2GetRealStatus(s->c, (fmi2StatusKind)(u8(in) % 4), &r), 0, 0) == fmi2OK)
@@ -367,6 +367,20 @@ static void misc(Slot *s, Input *in)
     case 5: CHECK(s, fmi2CancelStep(s->c), 1, 0); break;
     case 6: CHECK(s, fmi2GetDirectionalDerivative(s->c, NULL, 0, NULL, 0, NULL, NULL), 1, 0); break;
     case 7: CHECK(s, fmi2GetRealOutputDerivatives(s->c, NULL, 0, NULL, NULL), 1, 0); break;
+    case 8: CHECK(s, fmi2SetRealInputDerivatives(s->c, NULL, 0, NULL, NULL), 1, 1); break;
+    case 9: {
+        fmi2String str = NULL;
+        CHECK(s, fmi2GetStringStatus(s->c, fmi2PendingStatus, &str), 0, 0);
+        break;
+    }
+    case 10: {
+        fmi2ValueReference vr = 0;
+        fmi2String str = NULL;
+        CHECK(s, fmi2GetString(s->c, &vr, u8(in) % 2, &str), 0, 0);
+        if (strcmp(fmi2GetVersion(), "2.0") || strcmp(fmi2GetTypesPlatform(), "default"))
+            broken("wrong version or types platform", __LINE__);
+        break;
+    }
     default: {
         fmi2ValueReference vr = 0;
         fmi2String str = "x";
