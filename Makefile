@@ -31,7 +31,7 @@ EXTRA_Pid := controller/common/reference.c $(CTRL_H)
 
 FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
 
-.PHONY: all venv fmus run test bench ssp container fuzz fuzz-coverage memcheck clean
+.PHONY: all venv fmus run test bench ssp container fuzz fuzz-coverage fuzz-needs-clang memcheck clean
 all: fmus
 
 venv: $(STAMP)
@@ -103,15 +103,18 @@ FUZZ_TIME ?= 300
 
 # libFuzzer FUZZ_TIME seconds per model (new inputs go to build/fuzz-corpus, the seeds stay untouched;
 # a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
-fuzz: $(LIBFUZZERS) $(FUZZERS)
+fuzz: fuzz-needs-clang $(LIBFUZZERS) $(FUZZERS)
 	@mkdir -p $(BUILD)/fuzz-artifacts
 	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; echo "== libFuzzer $$m, $(FUZZ_TIME) s"; \
-	  $(BUILD)/libfuzzer/$$m -max_total_time=$(FUZZ_TIME) -print_final_stats=1 \
+	  $(BUILD)/libfuzzer/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
 	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m \
 	    > $(BUILD)/fuzz-artifacts/$$m.log 2>&1; rc=$$?; \
 	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
 	    $(BUILD)/fuzz-artifacts/$$m.log; test $$rc -eq 0 || exit 1; done
 	@for m in $(MODELS); do for s in $(FUZZ_SEEDS); do $(BUILD)/fuzz/$$m $$s $(FUZZ_CALLS) || exit 1; done; done
+
+fuzz-needs-clang:
+	@command -v clang >/dev/null 2>&1 || { echo "make fuzz: clang is missing (apt-get install -y clang)"; exit 1; }
 
 # line coverage of the layer and the model reached by the fuzz corpus (seeds + build/fuzz-corpus of make fuzz)
 define FUZZCOV_RULES
@@ -122,7 +125,7 @@ $(BUILD)/fuzzcov/$(1): tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $(LAYER_H) $$($(1)_
 	  $$(filter %.c,$$($(1)_SRC)) -lm
 endef
 $(foreach m,$(MODELS),$(eval $(call FUZZCOV_RULES,$(m))))
-fuzz-coverage: $(foreach m,$(MODELS),$(BUILD)/fuzzcov/$(m))
+fuzz-coverage: fuzz-needs-clang $(foreach m,$(MODELS),$(BUILD)/fuzzcov/$(m))
 	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; \
 	  LLVM_PROFILE_FILE=$(BUILD)/fuzzcov/$$m.profraw $(BUILD)/fuzzcov/$$m -runs=0 \
 	    $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m > /dev/null 2>&1 || exit 1; \
