@@ -1,42 +1,48 @@
-"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: extract once, capture the FMU's log, set/get by name."""
+"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: check the archive, extract once (harness.archives), capture
+the FMU's log, set/get by name."""
 from __future__ import annotations
 
 import shutil
-import tempfile
 from ctypes import c_void_p
 from pathlib import Path
 from typing import Any
 
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import calloc, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from .scenario import ScenarioError
+from . import archives
+from .errors import FmuError, ScenarioError
 
 
-class FmuError(Exception):
-    """An FMU refused a call; the message names the instance and carries the FMU's own log line."""
-
-    def __init__(self, message: str, status: int):
-        super().__init__(message)
-        self.status = status
+def read_description(path: Path) -> Any:
+    """The model description of the FMU `path`, read from the checked archive without extracting it."""
+    if not path.is_file():
+        raise ScenarioError(f"{path}: FMU file not found")
+    infos = {i.filename: i for i in archives.check_archive(path)}
+    md_info = infos.get("modelDescription.xml")
+    if md_info is None:
+        raise ScenarioError(f"{path}: not an FMU (no modelDescription.xml)")
+    if md_info.file_size > archives.MAX_XML_BYTES:
+        raise ScenarioError(f"{path}: modelDescription.xml is {md_info.file_size} bytes, more than "
+                            f"{archives.MAX_XML_BYTES}")
+    try:
+        return read_model_description(str(path), validate=False)
+    except Exception as e:                           # fmpy raises plain exceptions for bad archives
+        raise ScenarioError(f"{path}: not a readable FMU ({' '.join(str(e).split())})") from None
 
 
 class Unpacked:
-    """An FMU archive extracted once; instances are made from it."""
+    """An FMU archive, checked and its model description read; extracted once, when the first instance is
+    made (reading variables needs no extraction)."""
 
     def __init__(self, path: Path):
-        if not path.is_file():
-            raise ScenarioError(f"{path}: FMU file not found")
-        try:
-            self.md = read_model_description(str(path), validate=False)
-        except Exception as e:                       # fmpy raises plain exceptions for bad archives
-            raise ScenarioError(f"{path}: not a readable FMU ({e})") from None
+        self.md = read_description(path)
         if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
             raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation FMU")
         self.path = path
-        self.dir = extract(str(path), tempfile.mkdtemp(prefix="harness-fmu-"))
+        self._dir: str | None = None
         self.variables = {v.name: v for v in self.md.modelVariables}
 
     def variable(self, name: str, where: str) -> Any:
@@ -46,8 +52,17 @@ class Unpacked:
         except KeyError:
             raise ScenarioError(f"{where}: {self.md.modelName} has no variable '{name}'") from None
 
+    @property
+    def dir(self) -> str:
+        """The folder the archive is extracted to (extracted safely on first use)."""
+        if self._dir is None:
+            self._dir = str(archives.extract(self.path, prefix="harness-fmu-"))
+        return self._dir
+
     def cleanup(self) -> None:
-        shutil.rmtree(self.dir, ignore_errors=True)
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None
 
 
 class Instance:
@@ -60,9 +75,11 @@ class Instance:
         self.fmu = cls(guid=self.md.guid, unzipDirectory=unpacked.dir, modelIdentifier=identifier,
                        instanceName=name)
         self.log: list[tuple[int, str]] = []
+        self.categories: list[str] = []                    # log category of each entry of self.log
 
-        def logger(_env, _name, status, _category, message):
+        def logger(_env, _name, status, category, message):
             self.log.append((status, message.decode(errors="replace")))
+            self.categories.append(category.decode(errors="replace") if category else "")
 
         # Our own logger per instance, without fmpy's addLoggerProxy: that proxy keeps ONE global target, so
         # with several instances every message goes to the last registered logger, and to freed memory once
@@ -83,8 +100,14 @@ class Instance:
         return self.vars[name].valueReference
 
     def last_error(self) -> str:
+        """The last message logged with status Discard or worse."""
         errors = [m for s, m in self.log if s >= 2]
         return errors[-1] if errors else "no message logged"
+
+    def last_error_category(self) -> str:
+        """The log category of the last message logged with status Discard or worse ('' if none)."""
+        cats = [c for (s, _), c in zip(self.log, self.categories) if s >= 2]
+        return cats[-1] if cats else ""
 
     def call(self, what: str, fn, *args):
         """Run an fmpy call; an FMI error becomes FmuError naming this instance and its log message."""
@@ -141,6 +164,7 @@ class Pool:
             inst = self._instances[key] = Instance(self.unpacked(path), name)
         elif inst.used:
             inst.log.clear()
+            inst.categories.clear()
             inst.call("fmi2Reset", inst.fmu.reset)
         inst.used = True
         return inst

@@ -6,7 +6,7 @@ import pytest
 from scipy import signal
 
 from fmuutil import Fmu, closed_loop
-from harness.metrics import step_metrics
+from harness.results.metrics import step_metrics
 from test_fmi_layer import expect_error
 
 EPS, SUP_D, H = 0.01, 0.2, 1e-4          # paper eps; |0.1 sin 4t + 0.1 cos 6t| <= 0.2; paper-reproduction step
@@ -77,6 +77,7 @@ def test_boundary_layer_removes_chattering():
 
 
 @pytest.mark.parametrize("controller", ["HgoSmcDsc", "BacksteppingSmc"])
+@pytest.mark.slow
 def test_control_limits_hold_and_the_loop_settles(controller):
     """|u| <= 200 (u ~ 98 is needed for 10 L/min): the time-optimal transition takes 5.3 s, so settling
     cannot be faster; the loop must still settle and u must never leave the limits."""

@@ -9,10 +9,8 @@ import subprocess
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmuutil import ROOT, Fmu
+from fmuutil import MODELS, ROOT, Fmu
 from harness.fmu import FmuError
-
-MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
 LIBFUZZER = ROOT / "build" / "libfuzzer"
 
 
@@ -177,7 +175,8 @@ def test_every_single_byte_flip_of_a_serialized_state_is_refused(model):
         src, blob = plant_state()
     else:
         src = Fmu(model, name="source").init()
-        src.set(y=3.0, yd=10.0)
+        src.set(**{k: v for k, v in {"y": 3.0, "yd": 10.0}.items()
+                   if k in src.vars and src.vars[k].causality == "input"})
         for k in range(20):
             src.fmu.doStep(k * 1e-3, 1e-3)
         blob = bytes(src.fmu.serializeFMUstate(src.fmu.getFMUstate()))
@@ -326,6 +325,7 @@ def test_dead_time_is_exact_at_fine_steps_without_merging():
 
 # ---- coverage-guided fuzzing (short run; `make fuzz` runs long) --------------------------------------------
 
+@pytest.mark.fuzz
 @pytest.mark.parametrize("model", MODELS)
 def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
     """libFuzzer + ASan/UBSan (incl. float-cast-overflow) over FMI call sequences, from the seed corpus;

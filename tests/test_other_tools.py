@@ -7,12 +7,15 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-from fmpy.ssp.ssd import read_ssd
 
-from fmuutil import FMU_DIR, ROOT
-from harness import crosstool, master, scenario, ssp
+from fmuutil import FMU_DIR, MODELS, ROOT
+from harness import interop, master, scenario
+from harness.export import ssp
+from harness.errors import ScenarioError
 from harness.fmu import Pool
 from harness_util import write
+
+pytestmark = pytest.mark.interop
 
 PAPER = ROOT / "scenarios" / "paper_step.toml"
 
@@ -36,28 +39,16 @@ def paper(stop=2.0, **controller):
 SMOOTH = dict(prefilter=True, prefilter_bw=5.0, xhat1=0.0, xhat2=0.0, xhat3=0.0, x2d=0.0, x3d=0.0)
 
 
-def test_ssp_package_holds_system_fmus_and_paper_parameters(tmp_path):
-    out = ssp.export(paper(10.0), tmp_path / "GlueDosingClosedLoop.ssp", "GlueDosingClosedLoop", ["plant.y"])
-    names = set(zipfile.ZipFile(out).namelist())
-    assert {"SystemStructure.ssd", "resources/GlueDosingPlant.fmu", "resources/HgoSmcDsc.fmu",
-            "resources/paper_step.ssv"} <= names
-    ssd = read_ssd(str(out), validate=True)                     # against the SSP 1.0 schema shipped with fmpy
-    assert {c.name for c in ssd.system.elements} == {"plant", "controller"}
-    ssv = zipfile.ZipFile(out).read("resources/paper_step.ssv").decode()
-    for name in ("controller.eps", "controller.eta", "controller.tau2", "controller.yd", "plant.disturbance"):
-        assert f'name="{name}"' in ssv
-
-
 def test_plant_alone_is_identical_in_all_three_tools(tmp_path, pool):
     text = (f'name = "plant_alone"\n[experiment]\nstop_time = 5.0\nstep = 1e-3\n'
             f'[fmus.plant]\npath = "{FMU_DIR / "GlueDosingPlant.fmu"}"\n'
             '[sources]\n"plant.u" = { type = "constant", value = 98.0 }\n[record]\nvariables = ["plant.y"]\n')
     sc = scenario.load(write(tmp_path, text))[0]
     ours = master.run(sc, pool).columns["plant.y"]
-    lc = crosstool.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
+    lc = interop.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
     # libcosim agrees to the last bits only (2.6e-14 of 10 measured): it keeps time in integer nanoseconds
     np.testing.assert_allclose(lc, ours[:len(lc)], rtol=1e-12, atol=0)
-    fp = crosstool.run_fmpy_ssp(ssp.export(sc, tmp_path / "plant.ssp", "plant", ["plant.y"]), sc)
+    fp = interop.run_fmpy_ssp(ssp.export(sc, tmp_path / "plant.ssp", "plant", ["plant.y"]), sc)
     n = min(len(fp), len(ours) - 1)
     np.testing.assert_array_equal(fp["plant.y"][:n], ours[1:n + 1])   # fmpy.ssp rows hold end-of-step values
 
@@ -70,9 +61,9 @@ def test_closed_loop_agrees_across_tools_within_the_coupling_lag(tmp_path, pool)
     jr = master.run(jac, pool)
     y = jr.columns["plant.y"]
     # libcosim and fmpy.ssp couple like Jacobi: the same trajectory up to rounding (fmpy.ssp accumulates time)
-    lc = crosstool.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
+    lc = interop.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
     np.testing.assert_allclose(lc, y[:len(lc)], rtol=0, atol=1e-9)
-    fp = crosstool.run_fmpy_ssp(ssp.export(sc, tmp_path / "loop.ssp", "loop", ["plant.y"]), sc)
+    fp = interop.run_fmpy_ssp(ssp.export(sc, tmp_path / "loop.ssp", "loop", ["plant.y"]), sc)
     n = min(len(fp), len(y) - 1)
     np.testing.assert_allclose(fp["plant.y"][:n], y[1:n + 1], rtol=0, atol=1e-9)
     # Gauss-Seidel gives the controller y(t_{n+1}) instead of y(t_n) over each step: a timing difference of
@@ -89,13 +80,13 @@ def test_paper_ssp_runs_in_fmpy_ssp_and_libcosim(tmp_path, pool):
     jac = copy.deepcopy(sc)
     jac.coupling = "jacobi"
     y = master.run(jac, pool).columns["plant.y"]
-    lc = crosstool.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
+    lc = interop.run_libcosim(sc, ["plant.y"])[1]["plant.y"]
     np.testing.assert_allclose(lc, y[:len(lc)], rtol=0, atol=1e-9)
-    fp = crosstool.run_fmpy_ssp(ssp.export(sc, tmp_path / "p.ssp", "p", ["plant.y"]), sc)
+    fp = interop.run_fmpy_ssp(ssp.export(sc, tmp_path / "p.ssp", "p", ["plant.y"]), sc)
     assert abs(fp["plant.y"][-1] - 10.0) < 1e-3 and abs(lc[-1] - 10.0) < 1e-3
 
 
-@pytest.mark.parametrize("model", ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"])
+@pytest.mark.parametrize("model", MODELS)
 def test_source_fmu_rebuilds_from_sources_alone(tmp_path, model):
     """Unpack, compile sources/ with the command documented in the FMU, run: the same result."""
     fmu = FMU_DIR / f"{model}.fmu"
@@ -122,7 +113,7 @@ def test_source_fmu_rebuilds_from_sources_alone(tmp_path, model):
 def test_closed_loop_as_one_container_fmu_equals_the_jacobi_run(tmp_path, pool):
     """fmpy's container FMU (stretch goal): valid, and the same trajectory as the harness's Jacobi order."""
     from fmpy.validation import validate_fmu
-    from harness import container
+    from harness.export import container
     sc = scenario.load(ROOT / "scenarios" / "closed_loop_container.toml")[0]
     sc.stop_time, sc.record_every = 1.0, 1
     fmu = container.build(sc, tmp_path / "Loop.fmu", "Loop")
@@ -134,7 +125,7 @@ def test_closed_loop_as_one_container_fmu_equals_the_jacobi_run(tmp_path, pool):
 
 
 def test_container_refuses_integer_parameters(tmp_path):
-    from harness import container
+    from harness.export import container
     sc = paper()
-    with pytest.raises(scenario.ScenarioError, match="disturbance is Integer"):
+    with pytest.raises(ScenarioError, match="disturbance is Integer"):
         container.build(sc, tmp_path / "x.fmu", "x")

@@ -4,13 +4,13 @@ import subprocess
 import numpy as np
 import pytest
 
-from fmuutil import ROOT, Fmu
+from fmuutil import MODELS, ROOT, Fmu
 from harness_util import cli
 
-MODELS = ["GlueDosingPlant", "HgoSmcDsc", "BacksteppingSmc", "Pid"]
 FUZZ = ROOT / "build" / "fuzz"
 
 
+@pytest.mark.fuzz
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("seed", [11, 12])
 def test_fuzzed_call_sequences_break_no_property(model, seed):

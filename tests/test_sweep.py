@@ -6,10 +6,13 @@ import pytest
 from fmuutil import ROOT
 from harness import master, scenario
 from harness.fmu import Pool
-from harness.results import compute_metrics
-from harness.sweep import prepare, read_journal, run_sweep
-from harness.sweep_worker import with_parameters
+from harness.results.outputs import compute_metrics
+from harness.sweep.journal import read_journal
+from harness.sweep.run import prepare, run_sweep
+from harness.sweep.worker import with_parameters
 from harness_util import cli
+
+pytestmark = pytest.mark.dask
 
 BASE = (ROOT / "scenarios" / "robustness.toml").read_text().split("[sweep]")[0].replace(
     'path = "../build', f'path = "{ROOT}/build').replace("stop_time = 20.0", "stop_time = 6.0")
