@@ -17,18 +17,22 @@ LIFECYCLE, SET, GET, STEP, ME, STATE, MISC, INIT, RESET = 0, 1, 3, 4, 7, 9, 11, 
 
 
 def instantiate(me: bool = False, slot: int = 0) -> bytes:
+    """fmi2Instantiate (CS, or ME) into an empty slot."""
     return bytes([slot << 7, 1 if me else 0])
 
 
 def init(slot: int = 0) -> bytes:
+    """setup + enter + exit initialization at t = 0."""
     return bytes([slot << 7 | INIT, 0])
 
 
 def step(n: int, size_index: int = 1, slot: int = 0) -> bytes:
+    """n doSteps of the size_index-th step size, at the FMU time."""
     return bytes([slot << 7 | STEP, size_index, 1]) * n
 
 
 def get_all(slot: int = 0) -> bytes:
+    """fmi2GetReal of every Real variable."""
     return bytes([slot << 7 | GET, 3])
 
 
@@ -38,14 +42,17 @@ def set_real(vr_byte: int, value: float, slot: int = 0) -> bytes:
 
 
 def state(op: int, k: int = 0, slot: int = 0) -> bytes:
+    """FMU-state operation op (0 get, 1 set, 2 free, 3 serialize) on state k."""
     return bytes([slot << 7 | STATE, k, op])
 
 
 def serialize_flip(at: int, mask: int, reseal: int, k: int = 0, slot: int = 0) -> bytes:
+    """Serialize state k, xor byte `at` with mask (re-hashed if reseal), deserialize."""
     return state(3, k, slot) + bytes([0, 1, reseal]) + struct.pack("<H", at) + bytes([0, mask, 0, 1])
 
 
 def me(sel: int, *extra: int, slot: int = 0) -> bytes:
+    """Model Exchange call number sel with its argument bytes."""
     return bytes([slot << 7 | ME, 1, sel, *extra])
 
 
