@@ -1,12 +1,18 @@
 """Sweeps on Dask: same metrics as single runs, reproducible, resumable, failures kept, bad input refused."""
+import base64
+import html
 import json
+import re
+import tomllib
 
+import numpy as np
 import pytest
 
 from fmuutil import ROOT
 from harness import master, scenario
 from harness.fmu import Pool
 from harness.results.outputs import compute_metrics
+from harness.sweep.definition import parse
 from harness.sweep.journal import read_journal
 from harness.sweep.run import prepare, run_sweep
 from harness.sweep.worker import with_parameters
@@ -50,13 +56,31 @@ def test_small_sweep_on_a_local_cluster_equals_single_runs(tmp_path):
         pool.close()
     assert (tmp_path / "out" / "summary.md").exists() and (tmp_path / "out" / "histograms.png").exists()
     assert (tmp_path / "out" / "sweep_plant_T_v.png").exists()
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["units"]["settling_time"] == "s" and summary["units"]["sse"] == "L/min"   # plant.y's unit
+    report = (tmp_path / "out" / "report.html").read_text()
+    for name in ("histograms.png", "sweep_plant_T_v.png"):
+        data = base64.b64encode((tmp_path / "out" / name).read_bytes()).decode()
+        assert f"data:image/png;base64,{data}" in report
+    assert re.findall(r'(?:src|href)="([^"]*)"', report) and all(
+        ref.startswith("data:") for ref in re.findall(r'(?:src|href)="([^"]*)"', report))
+    assert "GlueDosingPlant" in report
+    as_run = tomllib.loads(html.unescape(re.search(r"<pre>(.*?)</pre>", report, re.S).group(1)))
+    again = parse(as_run["sweep"], "report")                     # the [sweep] table reads back
+    assert (again.grid, again.random, again.samples, again.seed) == (sweep.grid, sweep.random, 4, 7)
+    assert as_run["fmus"]["controller"]["parameters"] == table["fmus"]["controller"]["parameters"]
 
 
 def test_run_values_depend_on_seed_and_index_only(tmp_path):
     _, sweep, _, _ = prepare(write(tmp_path, SMALL), [])
-    assert [sweep.params(i) for i in (5, 2)] == [sweep.params(i) for i in (5, 2)]
-    assert sweep.params(0)["controller.eps"] == 0.5 and sweep.params(4)["controller.eps"] == 0.6
-    assert sweep.params(0)["plant.T_v"] != sweep.params(1)["plant.T_v"]
+    T_v = sweep.base["plant.T_v"]
+    assert T_v == pytest.approx(3.50663611152246)          # the FMU's start value (plant config.h)
+    for i in (5, 2, 7):                                     # the documented recipe, computed independently:
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([7, i])))
+        expected_T_v = rng.normal(T_v, 0.2 * T_v)           # sorted axes: plant.T_v, then plant.noise_seed
+        expected_seed = rng.integers(1, 1000, endpoint=True)
+        assert sweep.params(i) == {"controller.eps": [0.5, 0.6][i // 4], "plant.T_v": expected_T_v,
+                                   "plant.noise_seed": expected_seed}
 
 
 def test_the_same_sweep_twice_gives_identical_csv(tmp_path):
