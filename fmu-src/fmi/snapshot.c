@@ -40,6 +40,13 @@ size_t fmu_snapshot_size(const FmuInstance *c)
     return sizeof(Header) + DATA_BYTES + extra_size(c);
 }
 
+void fmu_snapshot_seal(char *buf, size_t size)
+{
+    if (size < sizeof(Header)) return;
+    const uint64_t h = snapshot_hash(buf, size);
+    memcpy(buf + offsetof(Header, hash), &h, sizeof h);
+}
+
 void fmu_snapshot_write(const FmuInstance *c, char *buf)
 {
     const size_t size = fmu_snapshot_size(c);
@@ -61,8 +68,7 @@ void fmu_snapshot_write(const FmuInstance *c, char *buf)
     memcpy(p + 8 + 2 * sizeof(double), c->d.v, sizeof c->d.v);
     extra_write(c, buf + sizeof h + DATA_BYTES);
     memcpy(buf, &h, sizeof h);
-    h.hash = snapshot_hash(buf, size);
-    memcpy(buf, &h, sizeof h);
+    fmu_snapshot_seal(buf, size);
 }
 
 static bool known_mode(int32_t mode)
@@ -71,8 +77,9 @@ static bool known_mode(int32_t mode)
            mode == FMU_CONT || mode == FMU_TERMINATED || mode == FMU_ERROR;
 }
 
-/* The same rules as fmi2Set* (finite, within [min, max], Integer integral, Boolean 0/1),
- * applied to every variable; calculated ones must be finite. */
+/* The same rules as fmi2Set* (finite, within the declared [min, max], Integer integral, Boolean 0/1),
+ * applied to every variable; +-FMU_INF means no bound (states and outputs may hold any finite value,
+ * e.g. 1e308 set by fmi2SetContinuousStates). */
 static fmi2Status check_values(FmuInstance *c, const double *v)
 {
     for (int i = 0; i < FMU_NVARS; i++) {
@@ -83,7 +90,7 @@ static fmi2Status check_values(FmuInstance *c, const double *v)
             return fmu_error(c, "FMU state: Boolean %s = %g is neither 0 nor 1", var->name, x);
         if (var->type == FMU_INTEGER && x != floor(x))
             return fmu_error(c, "FMU state: Integer %s = %.17g is not an integer", var->name, x);
-        if (var->type != FMU_BOOLEAN && (x < var->min || x > var->max))
+        if (var->type != FMU_BOOLEAN && ((var->min > -FMU_INF && x < var->min) || (var->max < FMU_INF && x > var->max)))
             return fmu_error(c, "FMU state: %s = %.17g is outside its range [%g, %g]", var->name, x, var->min,
                              var->max);
     }

@@ -23,6 +23,25 @@
 #define MODEL_HAS_STEP_DONE 1     /* records the flow history of the dead time */
 #define MODEL_HAS_EXTRA_STATE 1   /* the dead-time history (plant_extra.c) */
 
+/* units beyond the layer's (fmu-src/fmi/units.h): U(name, kg, m, s, A, K, mol, cd, rad, factor, offset),
+ * DU(unit, display name, factor, offset); 1 L/min = 1/60000 m3/s, 1 rpm = 2 pi / 60 rad/s */
+#define PLANT_RPM 0.10471975511965977
+#define MODEL_UNITS(U, DU) \
+    U("Hz", 0, 0, -1, 0, 0, 0, 0, 0, 1.0, 0.0) \
+    DU("Hz", "1/min", 60.0, 0.0) \
+    U("Hz/s", 0, 0, -2, 0, 0, 0, 0, 0, 1.0, 0.0) \
+    U("rpm", 0, 0, -1, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    DU("rpm", "rad/s", PLANT_RPM, 0.0) \
+    U("rpm/s", 0, 0, -2, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    U("rpm/Hz", 0, 0, 0, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    U("L/min", 0, 3, -1, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    DU("L/min", "L/h", 60.0, 0.0) \
+    DU("L/min", "m3/h", 0.06, 0.0) \
+    U("L/min/s", 0, 3, -2, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/s2", 0, 3, -3, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/s3", 0, 3, -4, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
+    U("L/min/rpm", 0, 3, 0, 0, 0, 0, 0, -1, 1.0 / 60000.0 / PLANT_RPM, 0.0)
+
 enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
@@ -59,7 +78,8 @@ enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
     P(t_acc, 5.0, 1e-6, 1e6, "s", "Acceleration time from 0 to f_nom (with limit_rate)") \
     P(t_dec, 5.0, 1e-6, 1e6, "s", "Deceleration time from f_nom to 0 (with limit_rate)") \
     P(dead_zone, 0.0, 0.0, 1e6, "1", "Half-width of the actuator dead zone on u (0: off)") \
-    P(dead_time, 0.0, 0.0, 1e3, "s", "Transport delay of the flow (eq. 14: 2.65 s; 0: off; Co-Simulation only)") \
+    P(dead_time, 0.0, 0.0, 1e3, "s", "Transport delay of the flow (eq. 14: 2.65 s; 0: off; Co-Simulation only). The history " \
+      "holds at most 1e6 samples (16 MB): samples closer than dead_time/1e6 are merged") \
     P(noise_sd, 0.0, 0.0, 1e3, "L/min", "Standard deviation of the sensor noise on y_meas (0: off)") \
     P(noise_period, 1e-3, 1e-9, 1e3, "s", "Sample period of the sensor noise (held in between)") \
     IP(noise_seed, 1, 0, 2147483647, "Seed of the sensor noise")
