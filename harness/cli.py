@@ -1,4 +1,5 @@
-"""Command line: python -m harness run | compare | check | info | ssp | container | sweep (docs/harness-cli.md)."""
+"""Command line: python -m harness run | compare | check | info | ssp | container | sweep | tune
+(docs/harness-cli.md)."""
 from __future__ import annotations
 
 import argparse
@@ -184,11 +185,29 @@ def cmd_sweep(a: argparse.Namespace) -> None:
     """harness sweep: the scenario's [sweep] on Dask (resumable folder)."""
     from .sweep.run import run_sweep
     s = run_sweep(a.scenario, a.out, scheduler=a.scheduler, workers=a.workers, overrides=a.set,
-                  stop_after=a.stop_after, quiet=a.quiet)
+                  stop_after=a.stop_after, quiet=a.quiet, variant=a.variant)
     print(f"{s['runs_done']}/{s['runs_total']} runs: {s['ok']} ok, {s['failed']} failed, {s['diverged']} diverged, "
           f"{s['timeout']} timed out; "
           f"settled within 2 %: {100 * s['share_settled_2pct']:.1f} %; meeting the claims: "
           f"{100 * s['share_meeting_claims']:.1f} %  ({a.out}/summary.md)")
+
+
+def cmd_tune(a: argparse.Namespace) -> None:
+    """harness tune: controller gains against the worst case over an uncertainty box (docs/robust-control.md)."""
+    import shlex
+    from .tune.run import run_tune
+    from .tune.spec import from_strings
+    spec = from_strings(a.gain, a.box, a.max, a.noise_seeds, a.seed_param, a.objective, a.interior, a.seed,
+                        a.maxiter, a.popsize, a.case, a.max_nominal)
+    command = "python -m harness " + shlex.join(sys.argv[1:])
+    s = run_tune(a.scenario, a.out, spec, variant=a.variant, name=a.name, overrides=a.set, scheduler=a.scheduler,
+                 workers=a.workers, max_evals=a.max_evals, quiet=a.quiet, command=command)
+    if s["stopped"]:
+        print(f"stopped after {s['new_evaluations']} new candidates ({s['n_evaluations']} in {a.out}); "
+              "run the same command again to resume")
+    else:
+        print(f"best cost {s['cost']:.4g} ({'feasible' if s['feasible'] else 'violates limits'}): "
+              + ", ".join(f"{k} = {v:g}" for k, v in s["gains"].items()) + f"  ({a.out}/report.md)")
 
 
 SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
@@ -256,12 +275,40 @@ def _parser() -> _Parser:
     w = sub.add_parser("sweep", help="run a [sweep] of a scenario on Dask (local cluster by default)")
     w.add_argument("scenario", help="scenario file (.toml) with a [sweep] table")
     w.add_argument("--out", required=True, help="output folder (resumes a sweep already there)")
+    w.add_argument("--variant", help="the variant to sweep, for a scenario with [[variants]]")
     w.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     w.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
     w.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     w.add_argument("--stop-after", type=int, metavar="N", help="run at most N more runs, then stop")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(fn=cmd_sweep)
+    t = sub.add_parser("tune", help="tune controller gains against the worst case over an uncertainty box")
+    t.add_argument("scenario", help="scenario file (.toml)")
+    t.add_argument("--out", required=True, help="output folder (resumes a tuning already there)")
+    t.add_argument("--variant", help="the scenario variant to start from (needed if it has variants)")
+    t.add_argument("--name", help="name of the tuned variant written to best_variant.toml")
+    t.add_argument("--gain", action="append", default=[], metavar="INSTANCE.PARAM=LOW:HIGH[:log]",
+                   help="a searched parameter and its range (log: searched in log scale), repeatable")
+    t.add_argument("--box", action="append", default=[], metavar="INSTANCE.PARAM=LOW:HIGH",
+                   help="uncertainty axis as factors of the nominal value (corners + interior points), repeatable")
+    t.add_argument("--interior", type=int, default=4, help="random interior points of the box (default 4)")
+    t.add_argument("--noise-seeds", default="1,2", help="sensor-noise seeds per box point (default 1,2)")
+    t.add_argument("--seed-param", default="plant.noise_seed", help="parameter the noise seeds set")
+    t.add_argument("--objective", default="settling_time", help="metric whose worst case is minimised")
+    t.add_argument("--case", choices=("worst", "nominal"), default="worst",
+                   help="minimise the objective's worst case over the box, or its value at the nominal point")
+    t.add_argument("--max", action="append", default=[], metavar="METRIC=LIMIT", help="worst-case constraint")
+    t.add_argument("--max-nominal", action="append", default=[], metavar="METRIC=LIMIT",
+                   help="constraint at the nominal point (worst over the noise seeds)")
+    t.add_argument("--seed", type=int, default=1, help="seed of the optimizer and the interior points")
+    t.add_argument("--maxiter", type=int, default=10, help="differential-evolution generations")
+    t.add_argument("--popsize", type=int, default=5, help="population size per searched gain")
+    t.add_argument("--max-evals", type=int, help="score at most N new candidates, then stop (resumable)")
+    t.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    t.add_argument("--workers", type=int, default=1, help="workers of the local cluster (default 1)")
+    t.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
+    t.add_argument("--quiet", action="store_true", help="no progress lines")
+    t.set_defaults(fn=cmd_tune)
     return p
 
 
