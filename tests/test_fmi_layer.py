@@ -187,11 +187,49 @@ def test_model_exchange_refuses_dead_time():
     inst.free()
 
 
+def _events_of_one_cycle(logging_on: bool, categories: list[str] | None) -> list[str]:
+    """Categories of the OK-status messages logged through initialization, a step and terminate."""
+    inst = Fmu("GlueDosingPlant", logging_on=False)
+    if categories is not None:
+        inst.fmu.setDebugLogging(logging_on, categories)
+    before = len(inst.log)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.fmu.exitInitializationMode()
+    inst.fmu.doStep(0.0, 0.01)
+    inst.fmu.terminate()
+    cats = [c for (s, _), c in zip(inst.log[before:], inst.categories[before:]) if s == 0]
+    inst.free()
+    return cats
+
+
 def test_debug_logging_categories():
+    """Events reach the logger only with debug logging on and their category enabled; unknown categories are
+    refused by name; errors are logged whatever the mask."""
     inst = Fmu("GlueDosingPlant", logging_on=False)
     expect_error(inst, lambda: inst.fmu.setDebugLogging(True, ["noSuchCategory"]), "noSuchCategory")
-    inst.fmu.reset()
-    inst.fmu.setDebugLogging(True, ["logEvents"])
+    inst.free()
+    on = _events_of_one_cycle(True, ["logEvents"])
+    assert len(on) >= 3 and set(on) == {"logEvents"}          # enter/exit initialization, terminate
+    assert _events_of_one_cycle(True, ["logAll"]) == on
+    assert _events_of_one_cycle(True, []) == on               # no categories: all of them
+    assert _events_of_one_cycle(True, ["logStatusWarning"]) == []
+    assert _events_of_one_cycle(False, ["logEvents"]) == []
+    assert _events_of_one_cycle(False, None) == []
+    inst = Fmu("GlueDosingPlant", logging_on=False)
+    inst.fmu.setDebugLogging(True, ["logStatusWarning"])
+    expect_error(inst, lambda: inst.fmu.doStep(0.0, 0.01), "illegal call sequence")   # still logged
+
+
+def test_a_non_finite_step_is_logged_under_its_own_category():
+    """A step whose result is not finite is refused with the category logNonFinite, so an importer tells a
+    diverging model from a refused call without reading the message (the harness does)."""
+    inst = Fmu("GlueDosingPlant").init(K_v=1e6, K_d=1e6)
+    inst.set(u=1e300)                        # legal input; K_v u K_d overflows the double range in one step
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(0.0, 1.0)
+    assert inst.last_error_category() == "logNonFinite", inst.log[-1]
+    assert "non-finite" in inst.last_error()
     inst.free()
 
 

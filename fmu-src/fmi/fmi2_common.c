@@ -152,6 +152,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
     FMU_BEGIN("fmi2EnterInitializationMode", FMU_INSTANTIATED, FMU_ANY);
     c->d.mode = FMU_INIT;
     c->d.outputs_valid = false;
+    fmu_log(c, fmi2OK, FMU_LOG_EVENTS, "fmi2EnterInitializationMode: initialization mode at t = %.17g", c->d.time);
     return fmi2OK;
 }
 
@@ -166,6 +167,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     c->d.outputs_valid = false;
     if (fmu_update(c) != fmi2OK) return fmi2Error;
     c->d.mode = c->type == fmi2CoSimulation ? FMU_STEP_DONE : FMU_EVENT;
+    fmu_log(c, fmi2OK, FMU_LOG_EVENTS, "fmi2ExitInitializationMode: parameters accepted, %s",
+            c->type == fmi2CoSimulation ? "ready to step" : "event mode");
     return fmi2OK;
 }
 
@@ -173,6 +176,7 @@ fmi2Status fmi2Terminate(fmi2Component comp)
 {
     FMU_BEGIN("fmi2Terminate", FMU_STEP_DONE | FMU_EVENT | FMU_CONT, FMU_ANY);
     c->d.mode = FMU_TERMINATED;
+    fmu_log(c, fmi2OK, FMU_LOG_EVENTS, "fmi2Terminate: terminated at t = %.17g", c->d.time);
     return fmi2OK;
 }
 
@@ -180,6 +184,7 @@ fmi2Status fmi2Reset(fmi2Component comp)
 {
     FMU_BEGIN("fmi2Reset", ~FMU_FATAL, FMU_ANY);
     load_start_values(c);
+    fmu_log(c, fmi2OK, FMU_LOG_EVENTS, "fmi2Reset: back to the start values");
     return fmi2OK;
 }
 

@@ -72,8 +72,10 @@ void model_extra_write(const FmuInstance *c, char *buf);
 fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size);
 
 /* ---- services of the layer ----------------------------------------------- */
+/* The standard categories, plus logNonFinite: the error of a step or evaluation whose result was NaN or
+ * infinite (an importer can tell a diverging model from a refused call by the category alone). */
 enum { FMU_LOG_EVENTS = 1, FMU_LOG_WARNING = 2, FMU_LOG_DISCARD = 4, FMU_LOG_ERROR = 8,
-       FMU_LOG_FATAL = 16, FMU_LOG_ALL = 31 };
+       FMU_LOG_FATAL = 16, FMU_LOG_NON_FINITE = 32, FMU_LOG_ALL = 63 };
 /* Errors and warnings always reach the logger; events only with debug logging on. */
 void fmu_log(FmuInstance *c, fmi2Status status, unsigned category, const char *fmt, ...)
 #ifdef __GNUC__
@@ -84,6 +86,12 @@ void fmu_log(FmuInstance *c, fmi2Status status, unsigned category, const char *f
 fmi2Status fmu_error(FmuInstance *c, const char *fmt, ...)
 #ifdef __GNUC__
     __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* The same, logged under `category` (FMU_LOG_NON_FINITE for a non-finite result). */
+fmi2Status fmu_error_as(FmuInstance *c, unsigned category, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 3, 4)))
 #endif
     ;
 int fmu_log_category(const char *name);   /* bit of a category name, 0 if unknown */

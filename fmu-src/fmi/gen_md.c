@@ -191,6 +191,8 @@ int main(int argc, char **argv)
            "    <Category name=\"logStatusDiscard\" description=\"Discarded calls\"/>\n"
            "    <Category name=\"logStatusError\" description=\"Errors (always logged)\"/>\n"
            "    <Category name=\"logStatusFatal\" description=\"Fatal errors\"/>\n"
+           "    <Category name=\"logNonFinite\" description=\"Errors of a step or evaluation whose result was "
+           "not finite (the model diverged; always logged)\"/>\n"
            "    <Category name=\"logAll\" description=\"Everything\"/>\n"
            "  </LogCategories>\n");
     char stop[40], step[40];

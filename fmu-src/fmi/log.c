@@ -7,7 +7,8 @@
 static const struct { const char *name; unsigned bit; } categories[] = {
     { "logEvents", FMU_LOG_EVENTS },         { "logStatusWarning", FMU_LOG_WARNING },
     { "logStatusDiscard", FMU_LOG_DISCARD }, { "logStatusError", FMU_LOG_ERROR },
-    { "logStatusFatal", FMU_LOG_FATAL },     { "logAll", FMU_LOG_ALL },
+    { "logStatusFatal", FMU_LOG_FATAL },     { "logNonFinite", FMU_LOG_NON_FINITE },
+    { "logAll", FMU_LOG_ALL },
 };
 
 int fmu_log_category(const char *name)
@@ -43,14 +44,29 @@ void fmu_log(FmuInstance *c, fmi2Status status, unsigned category, const char *f
     va_end(ap);
 }
 
+static fmi2Status verror(FmuInstance *c, unsigned category, const char *fmt, va_list ap)
+{
+    vlog(c, fmi2Error, category, fmt, ap);
+    if (c && c->d.mode != FMU_FATAL) c->d.mode = FMU_ERROR;
+    return fmi2Error;
+}
+
 fmi2Status fmu_error(FmuInstance *c, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    vlog(c, fmi2Error, FMU_LOG_ERROR, fmt, ap);
+    fmi2Status st = verror(c, FMU_LOG_ERROR, fmt, ap);
     va_end(ap);
-    if (c && c->d.mode != FMU_FATAL) c->d.mode = FMU_ERROR;
-    return fmi2Error;
+    return st;
+}
+
+fmi2Status fmu_error_as(FmuInstance *c, unsigned category, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fmi2Status st = verror(c, category, fmt, ap);
+    va_end(ap);
+    return st;
 }
 
 void *fmu_calloc(const FmuInstance *c, size_t n, size_t size) { return c->cb.allocateMemory(n, size); }

@@ -44,7 +44,8 @@ fmi2Status fmu_update(FmuInstance *c)
     if (bad >= 0) {
         const double value = c->d.v[bad];
         memcpy(c->d.v, saved, sizeof saved);
-        return fmu_error(c, "%s evaluates to %g at t = %.17g (not finite); check parameters, inputs and "
+        return fmu_error_as(c, FMU_LOG_NON_FINITE, "%s evaluates to %g at t = %.17g (not finite); check "
+                            "parameters, inputs and "
                          "states", fmu_variables[bad].name, value, c->d.time);
     }
     c->d.outputs_valid = true;
@@ -112,8 +113,8 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
         if (bad < 0)
             return fmu_error(c, "fmi2DoStep: the model failed at t = %.17g; the instance keeps the values of "
                              "t = %.17g", t_bad, t_backup);
-        return fmu_error(c, "fmi2DoStep: %s became non-finite at t = %.17g; the instance keeps the values of "
-                         "t = %.17g", fmu_variables[bad].name, t_bad, t_backup);
+        return fmu_error_as(c, FMU_LOG_NON_FINITE, "fmi2DoStep: %s became non-finite at t = %.17g; the instance "
+                            "keeps the values of t = %.17g", fmu_variables[bad].name, t_bad, t_backup);
     }
     c->d.outputs_valid = true;
     return fmi2OK;
