@@ -97,6 +97,7 @@ def _cli_env(env: dict, *args: str):
     return subprocess.run([sys.executable, "-m", "harness", *args], capture_output=True, text=True, env=env)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", list(BAD))
 def test_unsafe_fmu_is_refused_by_run_and_info_with_one_line_and_nothing_left(tmp_path, tmpdir_env, kind):
     tmp, env = tmpdir_env

@@ -155,6 +155,7 @@ def test_help_has_examples_and_every_argument_has_help():
             assert choice.help
 
 
+@pytest.mark.slow
 def test_check_validates_without_running(tmp_path):
     p = cli("check", *map(str, SHIPPED))
     assert p.returncode == 0, p.stderr

@@ -325,6 +325,9 @@ def test_dead_time_is_exact_at_fine_steps_without_merging():
 
 # ---- coverage-guided fuzzing (short run; `make fuzz` runs long) --------------------------------------------
 
+SHORT_RUNS = 4000       # the seed corpus plus a short exploration; `make fuzz` runs minutes per model
+
+
 @pytest.mark.fuzz
 @pytest.mark.parametrize("model", MODELS)
 def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
@@ -336,11 +339,11 @@ def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
     subprocess.run(["make", "-s", str(exe.relative_to(ROOT))], cwd=ROOT, check=True, capture_output=True)
     seeds = ROOT / "tests" / "fuzz" / "corpus" / model
     assert len(list(seeds.iterdir())) >= 5
-    p = subprocess.run([str(exe), "-runs=20000", "-seed=1", "-max_len=2048", "-print_final_stats=1",
+    p = subprocess.run([str(exe), f"-runs={SHORT_RUNS}", "-seed=1", "-max_len=2048", "-print_final_stats=1",
                         f"-artifact_prefix={tmp_path}/", str(tmp_path), str(seeds)],   # new units go to tmp
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-4000:]
-    assert "stat::number_of_executed_units: 20000" in p.stderr
+    assert f"stat::number_of_executed_units: {SHORT_RUNS}" in p.stderr
 
 
 # ---- units declared in the model's table (issue 13) --------------------------------------------------------

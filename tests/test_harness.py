@@ -205,6 +205,7 @@ def test_missing_scenario_file(tmp_path):
     assert p.returncode == 2 and "scenario file not found" in p.stderr
 
 
+@pytest.mark.slow
 def test_divergence_is_reported_with_variable_and_time(tmp_path):
     text = PLANT_PID.replace("Pid.fmu", "HgoSmcDsc.fmu").replace("step = 1e-3", "step = 1e-2") \
         .replace('coupling = "jacobi"', 'coupling = "jacobi"\ndivergence_bound = 1e10')

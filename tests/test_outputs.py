@@ -61,6 +61,7 @@ def test_an_existing_empty_folder_is_used(tmp_path):
     assert set(os.listdir(out)) == {"result.csv", "metrics.json", "report.html"}
 
 
+@pytest.mark.slow
 def test_errors_leave_nothing_and_keep_an_existing_result(tmp_path):
     refused = SHORT.replace("[sources]", "[fmus.controller.parameters]\nTf = -1.0\n[sources]")
     s = write(tmp_path, refused)
@@ -112,6 +113,7 @@ def test_second_run_into_the_same_folder_is_refused_and_ctrl_c_leaves_nothing(tm
     assert list(tmp.iterdir()) == []                       # the extracted FMUs too
 
 
+@pytest.mark.slow
 def test_a_run_diverging_at_its_first_point_is_a_clean_result(tmp_path):
     # |controller.yd| = 10 > divergence_bound = 1 at t = 0: nothing before the divergence can be kept
     text = SHORT.replace('coupling = "jacobi"', 'coupling = "jacobi"\ndivergence_bound = 1.0\non_divergence = "record"')
@@ -126,6 +128,7 @@ def test_a_run_diverging_at_its_first_point_is_a_clean_result(tmp_path):
     assert "diverged" in line and "t = 0 s" in line
 
 
+@pytest.mark.slow
 def test_recording_size_is_checked_before_allocating(tmp_path):
     s = write(tmp_path, SHORT)
     # 1e9 s at H = 1e-3: 1e12 + 1 rows of time + 3 variables, 8 bytes each = 3.2e13 bytes = 29.1 TiB

@@ -81,6 +81,7 @@ def square(tmp_path_factory):
     return out, p.stdout
 
 
+@pytest.mark.slow
 def test_metrics_json_carries_the_units_of_the_recorded_variables(square):
     out, _ = square
     units = json.loads((out / "metrics.json").read_text())["units"]
@@ -195,6 +196,7 @@ def test_the_overlay_keeps_readable_limits_and_marks_diverged_runs(tmp_path, mon
         assert np.nanmax(np.abs(r.columns["plant.y"])) > 1e3 and -100 < lo < hi < 100
 
 
+@pytest.mark.slow
 def test_a_comparison_folder_gets_a_report_with_the_overlay(tmp_path):
     out = tmp_path / "out"
     p = cli("run", str(write(tmp_path, SAMPLING.replace("stop_time = 10.0", "stop_time = 2.0"))), "--out",
@@ -207,6 +209,7 @@ def test_a_comparison_folder_gets_a_report_with_the_overlay(tmp_path):
         assert (out / v / "report.html").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed (optional check)")
 def test_a_browser_renders_the_report_from_the_file_alone(square, tmp_path):
     out, _ = square

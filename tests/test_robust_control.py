@@ -70,6 +70,7 @@ def test_bad_robust_options_are_refused_at_initialization(params, word):
     inst.free()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["HgoSmcDsc", "BacksteppingSmc"])
 def test_eso_removes_the_dosing_offset_of_a_gain_error(controller):
     """Plant gain K_b x 0.8 (constant error): with the extended state the offset vanishes (the estimate of
@@ -291,6 +292,7 @@ def test_tuner_is_reproducible_resumable_and_writes_a_runnable_variant(tmp_path)
     (["--gain", "controller.Kp=1:2", "--box", "plant.K_b=1.2:0.8"], "plant.K_b"),
     (["--gain", "controller.Kp=1:2", "--max", "overshoot"], "overshoot"),
 ])
+@pytest.mark.slow
 def test_tuner_refuses_bad_options_in_one_line(tmp_path, args, words):
     from fmuutil import FMU_DIR
     sc = write(tmp_path, TINY.format(fmus=FMU_DIR))
