@@ -6,6 +6,10 @@ from typing import Any
 
 import numpy as np
 
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from harness.errors import FmuError
 from harness.fmu import Instance, Unpacked
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,3 +117,14 @@ def closed_loop(controller: str, stop: float, h: float, yd=lambda t: 10.0, plant
     plant.free()
     ctrl.free()
     return out
+
+
+def expect_error(inst: Instance, call, *words: str) -> None:
+    """call() must fail with fmi2Error and log an error message containing every word."""
+    before = len(inst.log)
+    with pytest.raises((FMICallException, FmuError)) as e:
+        call()
+    assert e.value.status == 3
+    messages = " ".join(m for s, m in inst.log[before:] if s >= 3)
+    for w in words:
+        assert w in messages, (w, messages)

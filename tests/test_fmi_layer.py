@@ -9,8 +9,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmuutil import MODELS, Fmu, fmu_path
-from harness.errors import FmuError
+from fmuutil import MODELS, Fmu, expect_error, fmu_path
 
 
 
@@ -54,17 +53,6 @@ def test_value_references_in_xml_match_the_binary(model):
             expected = {"Real": float, "Integer": int, "Boolean": lambda s: s in (True, "true", "1")}[v.type](v.start)
             assert inst.get(v.name) == expected, v.name
     inst.free()
-
-
-def expect_error(inst, call, *words):
-    """call() must fail with fmi2Error and log a message containing every word."""
-    before = len(inst.log)
-    with pytest.raises((FMICallException, FmuError)) as e:
-        call()
-    assert e.value.status == 3
-    messages = " ".join(m for s, m in inst.log[before:] if s >= 3)
-    for w in words:
-        assert w in messages, (w, messages)
 
 
 def test_guid_mismatch_is_refused_with_a_message():

@@ -9,20 +9,8 @@ import subprocess
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmuutil import MODELS, ROOT, Fmu
-from harness.fmu import FmuError
+from fmuutil import MODELS, ROOT, Fmu, expect_error
 LIBFUZZER = ROOT / "build" / "libfuzzer"
-
-
-def refused(inst, call, *words):
-    """call() must return fmi2Error and log a message containing every word."""
-    before = len(inst.log)
-    with pytest.raises((FMICallException, FmuError)) as e:
-        call()
-    assert e.value.status == 3
-    messages = " ".join(m for s, m in inst.log[before:] if s >= 3)
-    for w in words:
-        assert w in messages, (w, messages)
 
 
 def get_reals(inst, names):
@@ -46,7 +34,7 @@ def in_init(model, kind="CS", start=0.0, **params):
 def test_plant_in_init_mode_with_zero_converter_gain_refuses_to_evaluate():
     """K_v = 0 makes g = 0 and der(converter_freq) = 0/0; before the fix GetReal returned NaN with fmi2OK."""
     inst = in_init("GlueDosingPlant", K_v=0.0)
-    refused(inst, lambda: inst.fmu.getReal([inst.vr("der(converter_freq)")]), "K_v")
+    expect_error(inst, lambda: inst.fmu.getReal([inst.vr("der(converter_freq)")]), "K_v")
     inst.free()
 
 
@@ -56,9 +44,9 @@ def test_plant_in_init_mode_reads_parameters_without_evaluating():
     inst.free()
 
 
-def test_plant_model_exchange_derivatives_in_init_mode_with_zero_gain_are_refused():
+def test_plant_model_exchange_derivatives_in_init_mode_with_zero_gain_are_expect_error():
     inst = in_init("GlueDosingPlant", kind="ME", K_v=0.0)
-    refused(inst, lambda: inst.raw("fmi2GetDerivatives", (ctypes.c_double * 3)(), ctypes.c_size_t(3)), "K_v")
+    expect_error(inst, lambda: inst.raw("fmi2GetDerivatives", (ctypes.c_double * 3)(), ctypes.c_size_t(3)), "K_v")
     inst.free()
 
 
@@ -67,7 +55,7 @@ def test_controller_in_init_mode_with_zero_input_gain_refuses_u(model):
     """g = 0 divides the control law by zero (eq. 35): u was -inf with fmi2OK."""
     inst = in_init(model, g=0.0)
     inst.set(y=1.0, yd=10.0)
-    refused(inst, lambda: inst.fmu.getReal([inst.vr("u")]), "g = 0")
+    expect_error(inst, lambda: inst.fmu.getReal([inst.vr("u")]), "g = 0")
     inst.free()
 
 
@@ -90,17 +78,17 @@ def test_error_state_after_refused_initialization_never_returns_non_finite_with_
 
 def test_do_step_with_nan_time_is_an_error():
     inst = Fmu("GlueDosingPlant").init()
-    refused(inst, lambda: inst.fmu.doStep(math.nan, 0.1), "currentCommunicationPoint")
+    expect_error(inst, lambda: inst.fmu.doStep(math.nan, 0.1), "currentCommunicationPoint")
     inst.free()
 
 
-def test_model_exchange_states_that_overflow_the_derivatives_are_refused():
+def test_model_exchange_states_that_overflow_the_derivatives_are_expect_error():
     """Finite states whose derivatives overflow to inf: the layer refuses instead of returning inf."""
     inst = in_init("GlueDosingPlant", kind="ME", T_v=1e-6, K_d=1e6)
     inst.fmu.exitInitializationMode()
     inst.fmu.enterContinuousTimeMode()
     inst.raw("fmi2SetContinuousStates", (ctypes.c_double * 3)(1e308, -1e308, 0.0), ctypes.c_size_t(3))
-    refused(inst, lambda: inst.raw("fmi2GetDerivatives", (ctypes.c_double * 3)(), ctypes.c_size_t(3)),
+    expect_error(inst, lambda: inst.raw("fmi2GetDerivatives", (ctypes.c_double * 3)(), ctypes.c_size_t(3)),
             "not finite")
     inst.free()
 
@@ -111,10 +99,10 @@ def test_model_exchange_states_that_overflow_the_derivatives_are_refused():
     ({"noise_sd": 0.1}, "noise_period"),
     ({"disturbance": 2}, "d_period"),
 ])
-def test_noise_at_a_start_time_beyond_its_resolution_is_refused(params, word):
+def test_noise_at_a_start_time_beyond_its_resolution_is_expect_error(params, word):
     """start = 1e17 with period 1e-3 gives index 1e20 > 2^63: the int64 cast overflowed (UB) before."""
     inst = in_init("GlueDosingPlant", start=1e17, **params)
-    refused(inst, inst.fmu.exitInitializationMode, word, "2^53")
+    expect_error(inst, inst.fmu.exitInitializationMode, word, "2^53")
     inst.free()
 
 
@@ -169,7 +157,7 @@ def plant_state(dead_time=0.3):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_every_single_byte_flip_of_a_serialized_state_is_refused(model):
+def test_every_single_byte_flip_of_a_serialized_state_is_expect_error(model):
     """Before: 2817 of 3672 flips of a plant state were accepted (UB on bool loads, float-to-int casts)."""
     if model == "GlueDosingPlant":
         src, blob = plant_state()
@@ -275,7 +263,7 @@ def test_a_refused_set_fmu_state_leaves_the_instance_unchanged():
     raw = ctypes.create_string_buffer(ctypes.sizeof(_Snapshot) + len(bad))
     struct.pack_into("N", raw, 0, len(bad))
     ctypes.memmove(ctypes.addressof(raw) + ctypes.sizeof(_Snapshot), bad, len(bad))
-    refused(inst, lambda: inst.raw("fmi2SetFMUstate", ctypes.cast(raw, ctypes.c_void_p)), "dead-time history")
+    expect_error(inst, lambda: inst.raw("fmi2SetFMUstate", ctypes.cast(raw, ctypes.c_void_p)), "dead-time history")
     status, after = get_reals(inst, reals)
     assert status == 0 and after == before
     # the history is intact too: the state taken now differs from the good one only in the mode (error)

@@ -44,9 +44,7 @@ void model_initialize(FmuInstance *c)
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
     Law l = control_law(c, t, x);
-    const double u = hgo_input(c, l.u);
-    hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
-    predictor_derivatives(c, t, x, u, l.d_hat, dx);
+    observer_derivatives(c, t, x, l.u, l.d_hat, dx);
     reference_derivatives(c, x, dx);
 }
 

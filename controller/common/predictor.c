@@ -183,3 +183,10 @@ fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
     }
     return fmi2OK;
 }
+
+void observer_derivatives(const FmuInstance *c, double t, const double *x, double u_law, double d_hat, double *dx)
+{
+    const double u = hgo_input(c, u_law);
+    hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
+    predictor_derivatives(c, t, x, u, d_hat, dx);
+}
