@@ -213,7 +213,7 @@ check: fmus $(IMPORTERS)
 HAVE_CLANG := $(shell command -v clang 2>/dev/null)
 PYTEST_WORKERS ?= 3
 test: fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
-	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) tests
+	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal tests
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
 $(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/export/ssp.py $(FMUS)
