@@ -76,10 +76,10 @@ def test_a_refusal_for_another_reason_stays_an_error(tmp_path, pool):
     w = master.resolve(sc, pool)
     master._initialize(sc, w)
     failure = native.Failure(native.STATUS, 0, 3, "fmi2DoStep", "doStep")
-    w.instances[0].log.append((3, "fmi2DoStep: something else"))
+    w.instances[0].log.append((3, "fmi2DoStep: something non-finite"))   # the old text match would say diverged
     w.instances[0].categories.append("logStatusError")
     rec = np.zeros((sc.n_steps + 1, len(w.rec)))
     times = sc.start_time + np.arange(sc.n_steps + 1) * sc.step
-    with pytest.raises(RunError, match="fmi2DoStep failed at t = 0.03 s: fmi2DoStep: something else") as e:
+    with pytest.raises(RunError, match="fmi2DoStep failed at t = 0.03 s: fmi2DoStep: something non-finite") as e:
         master._fmu_failure(sc, w, rec, times, 0, failure)
     assert not isinstance(e.value, master.Diverged)
