@@ -62,17 +62,6 @@ def check_archive(path: Path, max_bytes: int = MAX_UNPACKED_BYTES) -> list[zipfi
     return infos
 
 
-def read_member(path: Path, name: str, max_bytes: int = MAX_XML_BYTES) -> bytes:
-    """One entry of a checked archive, read into memory (at most max_bytes)."""
-    infos = {i.filename: i for i in check_archive(path)}
-    if name not in infos:
-        raise ScenarioError(f"{path}: the archive has no {name}")
-    if infos[name].file_size > max_bytes:
-        raise ScenarioError(f"{path}: {name} is {infos[name].file_size} bytes, more than {max_bytes}")
-    with zipfile.ZipFile(path) as z, z.open(infos[name]) as f:
-        return f.read(max_bytes + 1)[:max_bytes]
-
-
 def extract(path: Path, prefix: str = "harness-", max_bytes: int = MAX_UNPACKED_BYTES) -> Path:
     """Extract the archive `path` into a new temporary folder (returned) after checking every entry; on any
     problem the folder is removed and a ScenarioError raised."""

@@ -214,13 +214,26 @@ SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key 
             "experiment.stop_time=2); VALUE in TOML syntax; repeatable, applied after the variants")
 
 
+def _count(minimum: int):
+    """argparse type: a whole number >= minimum."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, not {value}")
+        return value
+    return parse
+
+
 def _byte_count(text: str) -> int:
     """--max-record-bytes: an integer number of bytes (1e9 and 2_000_000_000 are accepted)."""
     try:
         value = float(text.replace("_", ""))
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number of bytes: {text!r}") from None
-    if not value >= 1 or value != int(value) or value > 2 ** 62:
+    if not value >= 1 or value > 2 ** 62 or value != int(value):     # inf fails before int()
         raise argparse.ArgumentTypeError(f"must be a whole number of bytes >= 1, not {text!r}")
     return int(value)
 
@@ -277,9 +290,9 @@ def _parser() -> _Parser:
     w.add_argument("--out", required=True, help="output folder (resumes a sweep already there)")
     w.add_argument("--variant", help="the variant to sweep, for a scenario with [[variants]]")
     w.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
-    w.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    w.add_argument("--workers", type=_count(1), help="workers of the local cluster (default: one per core)")
     w.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
-    w.add_argument("--stop-after", type=int, metavar="N", help="run at most N more runs, then stop")
+    w.add_argument("--stop-after", type=_count(0), metavar="N", help="run at most N more runs, then stop")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(fn=cmd_sweep)
     t = sub.add_parser("tune", help="tune controller gains against the worst case over an uncertainty box")
@@ -303,9 +316,9 @@ def _parser() -> _Parser:
     t.add_argument("--seed", type=int, default=1, help="seed of the optimizer and the interior points")
     t.add_argument("--maxiter", type=int, default=10, help="differential-evolution generations")
     t.add_argument("--popsize", type=int, default=5, help="population size per searched gain")
-    t.add_argument("--max-evals", type=int, help="score at most N new candidates, then stop (resumable)")
+    t.add_argument("--max-evals", type=_count(0), help="score at most N new candidates, then stop (resumable)")
     t.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    t.add_argument("--workers", type=int, default=1, help="workers of the local cluster (default 1)")
+    t.add_argument("--workers", type=_count(1), default=1, help="workers of the local cluster (default 1)")
     t.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     t.add_argument("--quiet", action="store_true", help="no progress lines")
     t.set_defaults(fn=cmd_tune)

@@ -18,11 +18,16 @@ class BusyError(HarnessError):
 
 
 def write_atomic(path: Path, write: Callable[[Path], object]) -> None:
-    """Call write(tmp) for a temporary file beside `path`, then rename it to `path` (removed on failure)."""
+    """Call write(tmp) for a temporary file beside `path`, then rename it to `path` (removed on failure).
+    An existing folder at `path` or a folder that cannot be written is one ScenarioError."""
+    if path.is_dir():
+        raise ScenarioError(f"{path}: is a folder; give the name of the file to write")
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         write(tmp)
         os.replace(tmp, path)
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot be written ({e.strerror})") from None
     finally:
         if tmp.exists():
             tmp.unlink()

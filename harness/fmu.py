@@ -19,7 +19,7 @@ from .errors import FmuError, ScenarioError
 def read_description(path: Path) -> Any:
     """The model description of the FMU `path`, read from the checked archive without extracting it."""
     if not path.is_file():
-        raise ScenarioError(f"{path}: FMU file not found")
+        raise ScenarioError(f"{path}: " + ("is a folder, not an .fmu file" if path.is_dir() else "FMU file not found"))
     infos = {i.filename: i for i in archives.check_archive(path)}
     md_info = infos.get("modelDescription.xml")
     if md_info is None:

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from fmuutil import FMU_DIR
-from harness_util import PLANT_PID, cli, write
+from harness_util import PLANT_PID, write
 
 PID = FMU_DIR / "Pid.fmu"
 

@@ -6,12 +6,11 @@ from __future__ import annotations
 import argparse
 import json
 import tomllib
-from pathlib import Path
 
 import jsonschema
 import pytest
 
-from fmuutil import FMU_DIR, ROOT
+from fmuutil import ROOT
 from harness_util import PLANT_PID, cli, write
 
 SCHEMA_FILE = ROOT / "harness" / "scenario" / "scenario.schema.json"
@@ -187,3 +186,22 @@ def test_check_reports_every_bad_file(tmp_path):
     assert p.stderr.strip().splitlines() == [
         f"harness: error: {typo}: unknown top-level key 'recrod' (did you mean 'record'?)",
         "harness: error: 1 of 2 scenario files failed the check"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["ssp", "scenarios/paper_step.toml", "--out", "{tmp}"], "is a folder"),
+    (["container", "scenarios/closed_loop_container.toml", "--out", "{tmp}"], "is a folder"),
+    (["check", "{tmp}/binary.toml"], "not UTF-8"),
+    (["check", "scenarios/paper_step.toml", "--max-record-bytes", "1e400"], "whole number of bytes"),
+    (["sweep", "scenarios/robustness.toml", "--out", "{tmp}/s", "--stop-after", "-1"], "must be >= 0"),
+    (["sweep", "scenarios/robustness.toml", "--out", "{tmp}/s", "--workers", "0"], "must be >= 1"),
+    (["info", "build/fmus"], "is a folder, not an .fmu file"),
+], ids=["ssp onto a folder", "container onto a folder", "non-UTF-8 file", "infinite byte limit",
+        "negative stop-after", "zero workers", "info on a folder"])
+def test_more_bad_inputs_give_one_line_and_exit_2(tmp_path, args, words):
+    (tmp_path / "binary.toml").write_bytes(b"\xff\xfe\x00name")
+    p = cli(*[a.replace("{tmp}", str(tmp_path)) for a in args])
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("harness: ") and words in lines[0], p.stderr
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["binary.toml"]        # nothing written

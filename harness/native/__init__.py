@@ -64,7 +64,8 @@ def available() -> bool:
     return LIBRARY.is_file()
 
 
-def _library() -> C.CDLL:
+def load() -> C.CDLL:
+    """The native loop library, loaded once and its ABI checked (RuntimeError on a mismatch)."""
     global _lib
     if _lib is None:
         lib = C.CDLL(str(LIBRARY))
@@ -96,7 +97,7 @@ class Loop:
     """The native loop set up for one run; keeps every array it hands to C alive."""
 
     def __init__(self, w: "Wiring", sc: "Scenario", rec: np.ndarray):
-        self.lib = _library()
+        self.lib = load()
         if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.ndim != 2 or rec.shape[1] != len(w.rec):
             raise ValueError("the record buffer must be a C-contiguous float64 array of rows x recorded variables")
         self.rec = rec

@@ -110,6 +110,8 @@ def load_raw(path: Path) -> dict:
         raise ScenarioError(f"{path}: scenario file not found") from None
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: invalid TOML: {e}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{path}: not a TOML file (not UTF-8 text)") from None
     except OSError as e:
         raise ScenarioError(f"{path}: {e.strerror}") from None
     validate(raw, str(path))

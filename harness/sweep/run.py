@@ -60,7 +60,7 @@ def prepare(path: Path, overrides: list[str], variant: str | None = None
     return table, sweep, fmus, digest.hexdigest()
 
 
-def _natives() -> bytes | None:
+def native_library() -> bytes | None:
     """The native stepping library of this installation (for workers without one), if built."""
     return native.LIBRARY.read_bytes() if native.available() else None
 
@@ -112,7 +112,7 @@ def _execute(todo: Iterator[int], n_todo: int, table: dict, name: str, path: Pat
         t1 = time.perf_counter()
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
         size = batch or max(1, min(25, math.ceil(n_todo / (8 * n_workers))))
-        data = {"fmus": fmus, "native": _natives()}
+        data = {"fmus": fmus, "native": native_library()}
         files = [client.submit(payload, data, pure=False)]
         base = str(path.parent.resolve())
 

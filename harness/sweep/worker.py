@@ -138,7 +138,7 @@ def _use_native(blob: bytes) -> None:
     original = native.LIBRARY
     native.LIBRARY = _cached_file(NATIVE_NAME, blob)
     try:
-        native._library()
+        native.load()
     except OSError:                              # another platform or C library: keep the Python loop
         native.LIBRARY = original
 

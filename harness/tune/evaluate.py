@@ -20,7 +20,7 @@ from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.worker import run_one
 from .cost import nominal, worst
-from .run import _check, _compact
+from .run import check_gains, compact_row
 from .spec import TuneSpec, parse_box, parse_seeds
 from .variant import select_variant
 
@@ -40,12 +40,12 @@ def evaluate(path: Path, variant: str | None, box: list[str], interior: int, see
     try:
         sc = build(table, name, path.parent, where)
         resolve(sc, pool)
-        _check(sc, spec, pool, where)
+        check_gains(sc, spec, pool, where)
         rows = []
         for i, p in enumerate(spec.points()):
             for s in spec.seeds:
                 row = run_one(table, name, path.parent.resolve(), i, {**p, seed_param: s}, pool)
-                rows.append(_compact(row, p, s, spec))
+                rows.append(compact_row(row, p, s, spec))
     finally:
         pool.close()
     return rows

@@ -14,7 +14,7 @@ from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.cluster import connect
-from ..sweep.run import _natives as natives
+from ..sweep.run import native_library as natives
 from ..sweep.worker import payload, run_batch, warm_up
 from . import journal, output
 from .cost import FAILED, score
@@ -29,7 +29,7 @@ class _Budget(Exception):
     """--max-evals reached: the journal holds everything scored so far."""
 
 
-def _check(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
+def check_gains(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
     """Every gain, box axis and the seed parameter is a parameter of an instance; fill spec.base."""
     names = [g.name for g in spec.gains] + list(spec.box) + [spec.seed_param]
     for qualified in names:
@@ -46,7 +46,8 @@ def _check(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
                 raise ScenarioError(f"{where}: box axis '{qualified}' has nominal value 0: factors cannot move it")
 
 
-def _compact(row: dict, point: dict[str, float], seed: int, spec: TuneSpec) -> dict:
+def compact_row(row: dict, point: dict[str, float], seed: int, spec: TuneSpec) -> dict:
+    """The journal row of one evaluated run: its box point (as factors), seed, status and the kept metrics."""
     keep = set(KEPT_METRICS) | set(spec.limits) | set(spec.nominal_limits) | {spec.objective}
     return {"point": spec.factors(point), "seed": seed, "status": row["status"], "reason": row["reason"],
             "metrics": {k: v for k, v in row["metrics"].items() if k in keep}}
@@ -67,7 +68,7 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
     pool = Pool()
     try:
         resolve(sc, pool)
-        _check(sc, spec, pool, where)
+        check_gains(sc, spec, pool, where)
     finally:
         pool.close()
     fmus = {inst: (s.path.name, s.path.read_bytes()) for inst, s in sc.fmus.items()}
@@ -109,7 +110,7 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
                        for g in todo]
             new = []
             for g, fut in zip(todo, futures):
-                rows = [_compact(r, runs[r["index"]][0], runs[r["index"]][1], spec) for r in fut.result()]
+                rows = [compact_row(r, runs[r["index"]][0], runs[r["index"]][1], spec) for r in fut.result()]
                 new.append({"gains": g, **score(rows, spec.objective, spec.limits, spec.case, spec.nominal_limits), "rows": rows})
             journal.append(out, new)
             records.update({journal.key(r["gains"]): r for r in new})
