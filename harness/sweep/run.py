@@ -42,15 +42,9 @@ def prepare(path: Path, overrides: list[str], variant: str | None = None
     try:
         resolve(sc, pool)                                   # FMUs, connections, sources, records
         for axis in sweep.axes:                             # every axis names a settable parameter
-            inst, var = axis.split(".", 1) if "." in axis else (axis, "")
-            if inst not in sc.fmus:
-                raise ScenarioError(f"{path} [sweep]: axis '{axis}': no FMU instance named '{inst}'")
-            v = pool.unpacked(sc.fmus[inst].path).variable(var, f"{path} [sweep] axis '{axis}'")
-            if v.causality != "parameter":
-                raise ScenarioError(f"{path} [sweep]: axis '{axis}' is a {v.causality} variable, not a parameter")
+            value = parameter_value(sc, pool, axis, f"{path} [sweep]: axis '{axis}'")
             if axis in sweep.random:
-                value = sc.fmus[inst].parameters.get(var, v.start)
-                sweep.base[axis] = float(value) if value is not None else 0.0
+                sweep.base[axis] = value if value is not None else 0.0
     finally:
         pool.close()
     fmus = {inst: (spec.path.name, spec.path.read_bytes()) for inst, spec in sc.fmus.items()}
@@ -58,6 +52,19 @@ def prepare(path: Path, overrides: list[str], variant: str | None = None
     for name, blob in sorted(fmus.values()):
         digest.update(name.encode() + hashlib.sha256(blob).digest())
     return table, sweep, fmus, digest.hexdigest()
+
+
+def parameter_value(sc: Any, pool: Pool, qualified: str, where: str) -> float | None:
+    """The value 'instance.parameter' has in the scenario (else the FMU's start value, None if it has none);
+    a ScenarioError starting with `where` if it names no parameter of an instance."""
+    inst, var = qualified.split(".", 1) if "." in qualified else (qualified, "")
+    if inst not in sc.fmus:
+        raise ScenarioError(f"{where}: no FMU instance named '{inst}'")
+    v = pool.unpacked(sc.fmus[inst].path).variable(var, where)
+    if v.causality != "parameter":
+        raise ScenarioError(f"{where} is a {v.causality} variable, not a parameter")
+    value = sc.fmus[inst].parameters.get(var, v.start)
+    return None if value is None else float(value)
 
 
 def native_library() -> bytes | None:

@@ -14,7 +14,7 @@ from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.cluster import connect
-from ..sweep.run import native_library as natives
+from ..sweep.run import native_library as natives, parameter_value
 from ..sweep.worker import payload, run_batch, warm_up
 from . import journal, output
 from .cost import FAILED, score
@@ -33,14 +33,8 @@ def check_gains(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
     """Every gain, box axis and the seed parameter is a parameter of an instance; fill spec.base."""
     names = [g.name for g in spec.gains] + list(spec.box) + [spec.seed_param]
     for qualified in names:
-        inst, var = qualified.split(".", 1)
-        if inst not in sc.fmus:
-            raise ScenarioError(f"{where}: '{qualified}': no FMU instance named '{inst}'")
-        v = pool.unpacked(sc.fmus[inst].path).variable(var, f"{where}: '{qualified}'")
-        if v.causality != "parameter":
-            raise ScenarioError(f"{where}: '{qualified}' is a {v.causality} variable, not a parameter")
+        value = parameter_value(sc, pool, qualified, f"{where}: '{qualified}'")
         if qualified in spec.box:
-            value = sc.fmus[inst].parameters.get(var, v.start)
             spec.base[qualified] = float(value)
             if spec.base[qualified] == 0.0:
                 raise ScenarioError(f"{where}: box axis '{qualified}' has nominal value 0: factors cannot move it")
