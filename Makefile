@@ -166,7 +166,7 @@ fuzz: fuzz-needs-clang $(LIBFUZZERS) $(FUZZERS)
 	@mkdir -p $(BUILD)/fuzz-artifacts
 	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; echo "== libFuzzer $$m, $(FUZZ_TIME) s"; \
 	  $(BUILD)/libfuzzer/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
-	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m \
+	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m tests/fuzz/regressions \
 	    > $(BUILD)/fuzz-artifacts/$$m.log 2>&1; rc=$$?; \
 	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
 	    $(BUILD)/fuzz-artifacts/$$m.log; test $$rc -eq 0 || exit 1; done

@@ -2,6 +2,7 @@
 built .fmu files, and a short libFuzzer run of every model (the long one is `make fuzz`)."""
 import ctypes
 import math
+import os
 import shutil
 import struct
 import subprocess
@@ -332,6 +333,42 @@ def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-4000:]
     assert f"stat::number_of_executed_units: {SHORT_RUNS}" in p.stderr
+
+
+REGRESSIONS = ROOT / "tests" / "fuzz" / "regressions"
+
+
+@pytest.mark.fuzz
+@pytest.mark.parametrize("model", MODELS)
+def test_fuzz_regressions_stay_fixed(model, tmp_path):
+    """Every libFuzzer finding kept in tests/fuzz/regressions runs clean against every model (-runs=0
+    executes exactly the given inputs)."""
+    if shutil.which("clang") is None:
+        pytest.skip("clang is not installed: apt-get install -y clang to run the libFuzzer harness")
+    exe = LIBFUZZER / model
+    subprocess.run(["make", "-s", str(exe.relative_to(ROOT))], cwd=ROOT, check=True, capture_output=True)
+    inputs = sorted(p for p in REGRESSIONS.iterdir() if p.suffix != ".md")
+    assert inputs
+    p = subprocess.run([str(exe), "-runs=0", f"-artifact_prefix={tmp_path}/", *map(str, inputs)],
+                       capture_output=True, text=True, timeout=300, env={**os.environ, "FUZZ_LOG": "1"})
+    assert p.returncode == 0, p.stderr[-4000:]
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_me_state_after_setting_time_before_the_start_is_accepted_again(model):
+    """Finding me_time_before_history: fmi2SetTime may move an ME instance to any time; a state taken
+    there must be accepted by fmi2SetFMUstate and its serialization by fmi2DeSerializeFMUstate."""
+    inst = Fmu(model, kind="ME").init()
+    inst.fmu.setTime(-9933.775844968337)
+    state = inst.fmu.getFMUState()
+    inst.fmu.setTime(1.0)
+    inst.fmu.setFMUState(state)                       # raised FMICallException (status 3) before the fix
+    restored = inst.fmu.deserializeFMUState(inst.fmu.serializeFMUState(state))
+    inst.fmu.setFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.fmu.freeFMUState(restored)
+    assert not [m for s, m in inst.log if s >= 3]
+    inst.free()
 
 
 # ---- units declared in the model's table (issue 13) --------------------------------------------------------

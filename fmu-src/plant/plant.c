@@ -56,8 +56,10 @@ fmi2Status model_check(FmuInstance *c)
 
 void model_initialize(FmuInstance *c)
 {
+    /* history before t0: the initial flow. Only with a dead time (Co-Simulation only): an empty history
+     * cannot lie after the time, which Model Exchange may set anywhere (fmi2SetTime) */
     delay_clear(plant_delay(c));
-    delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time));      /* history before t0: the initial flow */
+    if (V(dead_time) > 0.0) delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time));
 }
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)

@@ -20,6 +20,7 @@
  * To spend the calls on live instances, an instance that returned fmi2Error is reset (and mostly
  * initialized again) before the next call unless the next operation byte asks to keep it. */
 #include <math.h>
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -123,11 +124,20 @@ static void finite_or_die(const double *x, size_t n, int line)
         if (!isfinite(x[i])) broken("fmi2OK with a non-finite value", line);
 }
 
+static int print_log;              /* FUZZ_LOG=1: print every message the FMU logs (a finding explains itself) */
+
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...)
 {
-    (void)env; (void)status;
+    (void)env;
     if (!name || !category || !message) broken("logger called with NULL", __LINE__);
+    if (!print_log) return;
+    va_list args;
+    va_start(args, message);
+    fprintf(stderr, "  [%s %s status %d] ", name, category, (int)status);
+    vfprintf(stderr, message, args);
+    fputc('\n', stderr);
+    va_end(args);
 }
 static const fmi2CallbackFunctions callbacks = { logger, calloc, free, NULL, NULL };
 
@@ -395,6 +405,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     (void)argc; (void)argv;
     if (getenv("FUZZ_STATS")) atexit(print_stats);
     trace = getenv("FUZZ_TRACE") != NULL;
+    print_log = getenv("FUZZ_LOG") != NULL;
     return 0;
 }
 
