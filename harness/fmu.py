@@ -1,5 +1,5 @@
-"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: check the archive, extract once (harness.archives), capture
-the FMU's log, set/get by name."""
+"""Loading FMI 2.0 and 3.0 Co-Simulation FMUs with fmpy: check the archive, extract once (harness.archives),
+capture the FMU's log, get/set every scalar type (harness.types) by name or value reference."""
 from __future__ import annotations
 
 import shutil
@@ -12,8 +12,11 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
-from . import archives
+from . import archives, types
 from .errors import FmuError, ScenarioError
+
+FMI2_DISCARD = 2
+FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3          # fmi2StatusKind
 
 
 def read_description(path: Path) -> Any:
@@ -39,8 +42,12 @@ class Unpacked:
 
     def __init__(self, path: Path):
         self.md = read_description(path)
-        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
-            raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation FMU")
+        if self.md.fmiVersion not in ("2.0", "3.0"):
+            raise ScenarioError(f"{path}: FMI {self.md.fmiVersion} FMU; the harness runs FMI 2.0 and 3.0")
+        if self.md.coSimulation is None:
+            raise ScenarioError(f"{path}: has no Co-Simulation interface (a Model Exchange-only FMU needs "
+                                "interface = \"me\", which this harness does not run yet)")
+        self.fmi3 = self.md.fmiVersion == "3.0"
         self.path = path
         self._dir: str | None = None
         self.variables = {v.name: v for v in self.md.modelVariables}
@@ -66,16 +73,21 @@ class Unpacked:
 
 
 class Instance:
-    """One instance of an FMU (Co-Simulation, or Model Exchange for tests), with its log in `log`."""
+    """One instance of an FMU (Co-Simulation, or FMI 2.0 Model Exchange for tests), with its log in `log`."""
 
     def __init__(self, unpacked: Unpacked, name: str, kind: str = "CS", logging_on: bool = False):
         self.unpacked, self.name, self.md = unpacked, name, unpacked.md
+        self.fmi3 = unpacked.fmi3
         identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
+        self.log: list[tuple[int, str]] = []
+        self.categories: list[str] = []                    # log category of each entry of self.log
+        self.used = False
+        if self.fmi3:
+            self._init_fmi3(identifier, name, logging_on)
+            return
         cls = FMU2Slave if kind == "CS" else FMU2Model
         self.fmu = cls(guid=self.md.guid, unzipDirectory=unpacked.dir, modelIdentifier=identifier,
                        instanceName=name)
-        self.log: list[tuple[int, str]] = []
-        self.categories: list[str] = []                    # log category of each entry of self.log
 
         def logger(_env, _name, status, category, message):
             self.log.append((status, message.decode(errors="replace")))
@@ -90,7 +102,56 @@ class Instance:
         self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
-        self.used = False
+
+    def _init_fmi3(self, identifier: str, name: str, logging_on: bool) -> None:
+        from fmpy.fmi3 import FMU3Slave
+
+        def logger(_env, status, category, message):
+            self.log.append((status, (message or b"").decode(errors="replace")))
+            self.categories.append(category.decode(errors="replace") if category else "")
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unpacked.dir, modelIdentifier=identifier,
+                             instanceName=name)
+        self.fmu.instantiate(loggingOn=logging_on, logMessage=logger)
+
+    # the calls that differ between FMI 2.0 and 3.0
+    def setup(self, start: float, stop: float) -> None:
+        """fmi2SetupExperiment (FMI 2.0; FMI 3.0 gives the times to enter_initialization)."""
+        self._times = (start, stop)
+        if not self.fmi3:
+            self.call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start, stop)
+
+    def enter_initialization(self) -> None:
+        if self.fmi3:
+            self.call("fmi3EnterInitializationMode", self.fmu.enterInitializationMode, None, *self._times)
+        else:
+            self.call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self.call(f"fmi{3 if self.fmi3 else 2}ExitInitializationMode", self.fmu.exitInitializationMode)
+
+    def terminate(self) -> None:
+        self.call(f"fmi{3 if self.fmi3 else 2}Terminate", self.fmu.terminate)
+
+    def stop_time_fmi2(self, t_step: float) -> float | None:
+        """After fmi2DoStep returned fmi2Discard: the time the FMU reached if it asks to end the simulation
+        (fmi2Terminated true; fmi2LastSuccessfulTime, else `t_step`), else None."""
+        try:
+            if not self.fmu.getBooleanStatus(FMI2_TERMINATED):
+                return None
+        except FMICallException:
+            return None
+        try:
+            return float(self.fmu.getRealStatus(FMI2_LAST_SUCCESSFUL_TIME))
+        except FMICallException:
+            return t_step
+
+    def getter(self, type_name: str):
+        """The fmpy function reading a list of value references of FMI type `type_name` as Python values."""
+        return types.getter(self.fmu, type_name, self.fmi3)
+
+    def setter(self, type_name: str):
+        """The fmpy function setting a list of value references of FMI type `type_name` from Python values."""
+        return types.setter(self.fmu, type_name, self.fmi3)
 
     @property
     def vars(self) -> dict[str, Any]:
@@ -118,17 +179,15 @@ class Instance:
                            f"{self.last_error()}", e.status) from None
 
     def set(self, **values: Any) -> None:
-        """Set variables by name with the fmi2Set* function of their type."""
+        """Set variables by name with the set function of their type (an enumeration also by item name)."""
         for name, value in values.items():
             var = self.vars[name]
-            setter = {"Real": (self.fmu.setReal, float), "Integer": (self.fmu.setInteger, int),
-                      "Boolean": (self.fmu.setBoolean, bool)}[var.type]
-            self.call(f"setting {name} = {value!r}", setter[0], [var.valueReference], [setter[1](value)])
+            value = types.start_value(var, value)
+            self.call(f"setting {name} = {value!r}", self.setter(var.type), [var.valueReference], [value])
 
     def get(self, name: str) -> Any:
         var = self.vars[name]
-        getter = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger, "Boolean": self.fmu.getBoolean}
-        return self.call(f"reading {name}", getter[var.type], [var.valueReference])[0]
+        return self.call(f"reading {name}", self.getter(var.type), [var.valueReference])[0]
 
     def raw(self, function: str, *args: Any) -> int:
         """Call an fmi2 function of the binary directly; raise FMICallException above fmi2Warning."""
@@ -165,7 +224,7 @@ class Pool:
         elif inst.used:
             inst.log.clear()
             inst.categories.clear()
-            inst.call("fmi2Reset", inst.fmu.reset)
+            inst.call("fmi3Reset" if inst.fmi3 else "fmi2Reset", inst.fmu.reset)
         inst.used = True
         return inst
 

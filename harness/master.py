@@ -1,4 +1,4 @@
-"""Fixed-step co-simulation master for FMI 2.0 Co-Simulation FMUs.
+"""Fixed-step co-simulation master for FMI 2.0 and 3.0 Co-Simulation FMUs, every scalar type (harness.types).
 
 Communication points are t_n = start + n H (never accumulated). At every point the master
 1. sets every source-driven input to its source value at t_n,
@@ -11,7 +11,13 @@ Communication points are t_n = start + n H (never accumulated). At every point t
      delay);
    - jacobi: no refresh; every connection carries its t_n value, held over [t_n, t_{n+1}].
 The native loop (harness/native) and the Python loop below implement exactly this; the Python loop is
-the reference the tests compare against and the fallback when the native library is not built.
+the reference the tests compare against and the fallback when the native library is not built. The native
+loop runs systems of FMI 2.0 FMUs that move only Real values; any other system (an Integer, Boolean, String
+or Enumeration connection, source or recorded variable, or an FMI 3.0 FMU) runs in the typed Python loop.
+
+An FMU may end the run itself (fmi2DoStep returns fmi2Discard with fmi2Terminated true; fmi3DoStep sets
+terminateSimulation): the run stops there, keeps every row recorded until then and says `stopped by
+<instance> at t = ...` (RunResult.meta["stopped"]).
 """
 from __future__ import annotations
 
@@ -26,8 +32,9 @@ import numpy as np
 from . import native
 from fmpy.fmi1 import FMICallException
 
+from . import types
 from .errors import FmuError, RunError, ScenarioError
-from .fmu import Instance, Pool
+from .fmu import FMI2_DISCARD, Instance, Pool
 from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
@@ -35,6 +42,7 @@ from .signals import Signal, make_source
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
 CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
 FIRST_CHUNK = 16        # steps of the first (timing) chunk when chunks are sized by compute time
+TERMINATED = 4          # Failure kind of the Python loop: an FMI 3.0 FMU set terminateSimulation
 
 
 @dataclass
@@ -46,6 +54,21 @@ class Wiring:
     sources: list[tuple[int, int, Signal]]          # dst fmu, dst vr, signal
     record: list[str]
     rec: list[tuple[int, int]]                      # fmu, vr
+    conn_types: list[tuple[str, str]] = field(default_factory=list)    # FMI types of both ends
+    conn_names: list[str] = field(default_factory=list)                # 'a.y -> b.u'
+    source_types: list[str] = field(default_factory=list)
+    rec_types: list[str] = field(default_factory=list)
+
+    @property
+    def real_only(self) -> bool:
+        """Only FMI 2.0 FMUs and only Real values moved: what the native loop runs."""
+        return (not any(i.fmi3 for i in self.instances) and all(t == ("Real", "Real") for t in self.conn_types)
+                and all(t == "Real" for t in self.source_types + self.rec_types))
+
+    @property
+    def float_rec(self) -> list[int]:
+        """Indices of the recorded variables of a float type (the ones checked for divergence)."""
+        return [k for k, t in enumerate(self.rec_types) if types.kind(t) == "float"]
 
 
 @dataclass
@@ -65,20 +88,10 @@ class RunResult:
 
 
 def _check_type(inst: str, var: Any, value: Any, where: str) -> None:
-    """The value of a [parameters] entry must match the variable's FMI type."""
-    if var.type == "Real":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ScenarioError(f"{where}: {inst}.{var.name} is Real, got {value!r}")
-        return
-    if var.type == "Integer":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{where}: {inst}.{var.name} is Integer, got {value!r}")
-        return
-    if var.type == "Boolean":
-        if not isinstance(value, bool):
-            raise ScenarioError(f"{where}: {inst}.{var.name} is Boolean (true/false), got {value!r}")
-        return
-    raise ScenarioError(f"{where}: {inst}.{var.name} has type {var.type}, which cannot be set")
+    """The value of a [parameters] entry must match the variable's FMI type (harness.types.value_error)."""
+    why = types.value_error(var, value)
+    if why is not None:
+        raise ScenarioError(f"{where}: {inst}.{var.name} {why}")
 
 
 def resolve(sc: Scenario, pool: Pool) -> Wiring:
@@ -97,36 +110,44 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
         if causality and v.causality not in causality:
             raise ScenarioError(f"{where}: {what} '{qualified}' is a {v.causality} variable, "
                                 f"not {' or '.join(sorted(causality))}")
-        if v.type != "Real":
-            raise ScenarioError(f"{where}: {what} '{qualified}' is {v.type}; only Real variables can be used here")
+        why = types.unsupported(v)
+        if why is not None:
+            raise ScenarioError(f"{where}: {what} '{qualified}' {why}")
         return index[inst], v
 
     driven: dict[str, str] = {}
-    conns = []
+    conns, conn_types, conn_names = [], [], []
     for c in sc.connections:
         sf, sv = lookup(c.src, "connection from", {"output"})
         df, dv = lookup(c.dst, "connection to", {"input"})
         if c.dst in driven:
             raise ScenarioError(f"{where}: input '{c.dst}' is driven twice ({driven[c.dst]} and {c.src})")
+        if not types.compatible(sv.type, dv.type):
+            raise ScenarioError(f"{where}: connection {c.src} ({sv.type}) -> {c.dst} ({dv.type}): the types "
+                                "do not match (the same type, Integer -> Real or a wider integer)")
         driven[c.dst] = c.src
         conns.append((sf, sv.valueReference, df, dv.valueReference))
-    sources = []
+        conn_types.append((sv.type, dv.type))
+        conn_names.append(f"{c.src} -> {c.dst}")
+    sources, source_types = [], []
     for dst, spec in sc.sources.items():
         df, dv = lookup(dst, "source for", {"input"})
         if dst in driven:
             raise ScenarioError(f"{where}: input '{dst}' is driven twice ({driven[dst]} and a {spec['type']} source)")
         driven[dst] = f"a {spec['type']} source"
         base = sc.source_file.parent if sc.source_file else Path.cwd()
-        sources.append((df, dv.valueReference, make_source(spec, base, f"{where} [sources] '{dst}'")))
+        sources.append((df, dv.valueReference, make_source(spec, base, f"{where} [sources] '{dst}'", dv)))
+        source_types.append(dv.type)
     if sc.record is None:                                        # default: all outputs and driven inputs
         record = [f"{n}.{v.name}" for n in names for v in pool.unpacked(sc.fmus[n].path).md.modelVariables
-                  if v.type == "Real" and (v.causality == "output" or f"{n}.{v.name}" in driven)]
+                  if types.unsupported(v) is None and (v.causality == "output" or f"{n}.{v.name}" in driven)]
     else:
         record = list(dict.fromkeys(sc.record))
-    rec = []
+    rec, rec_types = [], []
     for q in record:
         f, v = lookup(q, "recorded variable")
         rec.append((f, v.valueReference))
+        rec_types.append(v.type)
     for n in names:                                              # parameter names and types, before running
         un = pool.unpacked(sc.fmus[n].path)
         for p, value in sc.fmus[n].parameters.items():
@@ -136,24 +157,29 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
     instances = [pool.instance(sc.fmus[n].path, n) for n in names]
-    return Wiring(names, instances, conns, sources, record, rec)
+    return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types)
+
+
+def _converter(type_name: str):
+    """Source values (NumPy scalars) as the Python value the set function of `type_name` takes."""
+    return {"float": float, "int": int, "enum": int, "bool": bool, "str": str}[types.kind(type_name)]
 
 
 def _initialize(sc: Scenario, w: Wiring) -> None:
     """setupExperiment, parameters, initialization mode with the inputs of t0 set, exit."""
     for i, inst in enumerate(w.instances):
-        inst.call("fmi2SetupExperiment", inst.fmu.setupExperiment, None, sc.start_time, sc.stop_time)
+        inst.setup(sc.start_time, sc.stop_time)
         inst.set(**sc.fmus[w.names[i]].parameters)
-        inst.call("fmi2EnterInitializationMode", inst.fmu.enterInitializationMode)
+        inst.enter_initialization()
     t0 = np.array([sc.start_time])
-    for f, vr, sig in w.sources:
+    for (f, vr, sig), t in zip(w.sources, w.source_types):
         inst = w.instances[f]
-        inst.call("setting a source value", inst.fmu.setReal, [vr], [float(sig(t0)[0])])
-    for sf, svr, df, dvr in w.conns:
-        value = w.instances[sf].call("reading a connection", w.instances[sf].fmu.getReal, [svr])
-        w.instances[df].call("setting a connection", w.instances[df].fmu.setReal, [dvr], value)
+        inst.call("setting a source value", inst.setter(t), [vr], [_converter(t)(sig(t0)[0])])
+    for (sf, svr, df, dvr), (ts, td) in zip(w.conns, w.conn_types):
+        value = w.instances[sf].call("reading a connection", w.instances[sf].getter(ts), [svr])
+        w.instances[df].call("setting a connection", w.instances[df].setter(td), [dvr], value)
     for inst in w.instances:
-        inst.call("fmi2ExitInitializationMode", inst.fmu.exitInitializationMode)
+        inst.exit_initialization()
 
 
 class _Stop(Exception):
@@ -165,10 +191,24 @@ class _Stop(Exception):
 
 def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np.ndarray, out: np.ndarray,
                   final_row: int) -> native.Failure | None:
-    """Reference implementation of native.cosim_run (same calls in the same order, same failure kinds);
-    None on success, else the Failure."""
+    """Reference implementation of native.cosim_run (same calls in the same order, same failure kinds) for
+    every type and FMI version; None on success, else the Failure. An FMI 3.0 FMU that sets
+    terminateSimulation ends the chunk after that communication step: the other FMUs finish the step, the
+    point after it is sampled into the next row and the Failure has kind TERMINATED and that point as step."""
     fmus = [i.fmu for i in w.instances]
     jacobi = sc.coupling == "jacobi"
+    def fn(f: int, what: str, t: str) -> str:                           # 'fmi2GetReal', 'fmi3SetInt64', ...
+        fmi3 = w.instances[f].fmi3
+        return f"fmi{3 if fmi3 else 2}{what}{'Int64' if fmi3 and t == 'Enumeration' else t}"
+    conns = []
+    for (sf, svr, df, dvr), (ts, td) in zip(w.conns, w.conn_types):
+        conns.append((sf, w.instances[sf].getter(ts), [svr], df, w.instances[df].setter(td), [dvr],
+                      types.kind(ts) == "float", fn(sf, "Get", ts), fn(df, "Set", td)))
+    sources = [(f, w.instances[f].setter(t), [vr], _converter(t), fn(f, "Set", t))
+               for (f, vr, _), t in zip(w.sources, w.source_types)]
+    recs = [(f, w.instances[f].getter(t), [vr], types.kind(t) == "float", fn(f, "Get", t))
+            for (f, vr), t in zip(w.rec, w.rec_types)]
+    steps = [(j, fmu, fn(j, "DoStep", ""), w.instances[j].fmi3) for j, fmu in enumerate(fmus)]
 
     def checked(fn, f: int, n: int, call: str, where: str, item: int, *args):
         try:
@@ -177,34 +217,40 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
             raise _Stop(native.Failure(native.STATUS, f, n, call, where, item, int(e.status))) from None
 
     def copy(k: int, n: int) -> None:
-        sf, svr, df, dvr = w.conns[k]
-        v = checked(fmus[sf].getReal, sf, n, "fmi2GetReal", "connection", k, [svr])
-        if not math.isfinite(v[0]):
-            raise _Stop(native.Failure(native.NON_FINITE, sf, n, "fmi2GetReal", "connection", k))
-        checked(fmus[df].setReal, df, n, "fmi2SetReal", "connection", k, [dvr], v)
+        sf, get, svr, df, put, dvr, is_float, gname, sname = conns[k]
+        v = checked(get, sf, n, gname, "connection", k, svr)
+        if is_float and not math.isfinite(v[0]):
+            raise _Stop(native.Failure(native.NON_FINITE, sf, n, gname, "connection", k))
+        checked(put, df, n, sname, "connection", k, dvr, v)
 
     def sample(n: int, i: int, row: int) -> None:
-        for k, (f, vr, _) in enumerate(w.sources):
-            checked(fmus[f].setReal, f, n, "fmi2SetReal", "source", k, [vr], [float(src_values[i, k])])
-        for k in range(len(w.conns)):
+        for k, (f, put, vr, conv, sname) in enumerate(sources):
+            checked(put, f, n, sname, "source", k, vr, [conv(src_values[i, k])])
+        for k in range(len(conns)):
             copy(k, n)
         if row >= 0:
-            for k, (f, vr) in enumerate(w.rec):
-                out[row, k] = checked(fmus[f].getReal, f, n, "fmi2GetReal", "record", k, [vr])[0]
-                if not math.isfinite(out[row, k]):
-                    raise _Stop(native.Failure(native.NON_FINITE, f, n, "fmi2GetReal", "record", k))
+            for k, (f, get, vr, is_float, gname) in enumerate(recs):
+                value = out[row, k] = checked(get, f, n, gname, "record", k, vr)[0]
+                if is_float and not math.isfinite(value):
+                    raise _Stop(native.Failure(native.NON_FINITE, f, n, gname, "record", k))
 
     try:
         for i in range(n_steps):
             n = n0 + i
             t = sc.start_time + n * sc.step
             sample(n, i, n // sc.record_every if n % sc.record_every == 0 else -1)
-            for j, fmu in enumerate(fmus):
+            stop = -1
+            for j, fmu, call, fmi3 in steps:
                 if not jacobi and j > 0:
                     for k, c in enumerate(w.conns):
                         if c[2] == j:
                             copy(k, n)
-                checked(fmu.doStep, j, n, "fmi2DoStep", "doStep", -1, t, sc.step)
+                result = checked(fmu.doStep, j, n, call, "doStep", -1, t, sc.step)
+                if fmi3 and result[1] and stop < 0:                  # terminateSimulation
+                    stop = j
+            if stop >= 0:
+                sample(n + 1, i + 1, n // sc.record_every + 1)
+                return native.Failure(TERMINATED, stop, n + 1, "fmi3DoStep", "doStep")
         if final_row >= 0:
             sample(n0 + n_steps, n_steps, final_row)
     except _Stop as stop:
@@ -221,13 +267,18 @@ class Diverged(RunError):
 
 
 def _check_divergence(sc: Scenario, w: Wiring, rec: np.ndarray, rows: slice, times: np.ndarray) -> None:
-    block = rec[rows]
+    """The recorded float variables of `rows` must be finite and within the divergence bound."""
+    if rec.dtype == np.float64:
+        block, names = rec[rows], w.record
+    else:                                          # typed recording: only its float columns
+        cols = w.float_rec
+        block, names = rec[rows][:, cols].astype(np.float64), [w.record[k] for k in cols]
     bad = ~np.isfinite(block) | (np.abs(block) > sc.divergence_bound)
     if bad.any():
         r, k = np.argwhere(bad)[0]
         value = block[r, k]
         why = "non-finite" if not math.isfinite(value) else f"beyond the bound {sc.divergence_bound:g}"
-        raise Diverged(f"{sc.name}: diverged: {w.record[k]} = {value:g} ({why}) at t = {times[rows][r]:.6g} s",
+        raise Diverged(f"{sc.name}: diverged: {names[k]} = {value:g} ({why}) at t = {times[rows][r]:.6g} s",
                        rows.start + int(r))
 
 
@@ -257,10 +308,37 @@ def _fmu_failure(sc: Scenario, w: Wiring, rec: np.ndarray, times: np.ndarray, n:
 
 
 def _connection_name(w: Wiring, k: int) -> str:
-    sf, svr, df, dvr = w.conns[k]
-    src = next(v.name for v in w.instances[sf].md.modelVariables if v.valueReference == svr and v.type == "Real")
-    dst = next(v.name for v in w.instances[df].md.modelVariables if v.valueReference == dvr and v.type == "Real")
-    return f"{w.names[sf]}.{src} -> {w.names[df]}.{dst}"
+    return w.conn_names[k]
+
+
+class Stopped(Exception):
+    """An FMU ended the simulation (FMU-requested stop): `keep` rows are kept, the last at `time`."""
+
+    def __init__(self, message: str, keep: int, time: float, sampled: bool):
+        super().__init__(message)
+        self.keep, self.time, self.sampled = keep, time, sampled      # sampled: the last row is at `time`
+
+
+def _requested_stop(sc: Scenario, w: Wiring, failure: native.Failure) -> Stopped | None:
+    """A chunk's Failure that is an FMU asking to end the run (fmi2Discard + fmi2Terminated, or FMI 3.0
+    terminateSimulation) as a Stopped; None for any other failure."""
+    every, name = sc.record_every, w.names[failure.fmu]
+    if failure.kind == TERMINATED:                 # point failure.step was sampled into the next row
+        t = sc.start_time + failure.step * sc.step
+        return Stopped(f"stopped by {name} at t = {t:.6g} s", (failure.step - 1) // every + 2, t, True)
+    if failure.kind == native.STATUS and failure.where == "doStep" and failure.status == FMI2_DISCARD:
+        t_step = sc.start_time + failure.step * sc.step
+        t = w.instances[failure.fmu].stop_time_fmi2(t_step)
+        if t is not None:                          # rows of the points up to failure.step are kept
+            return Stopped(f"stopped by {name} at t = {t:.6g} s", failure.step // every + 1, t, False)
+    return None
+
+
+def _columns(w: Wiring, rec: np.ndarray, keep: int | None = None) -> dict[str, np.ndarray]:
+    """The recorded columns, each with the NumPy type of its FMI type (harness.types.dtype)."""
+    if rec.dtype == np.float64:
+        return {q: rec[:keep, k] for k, q in enumerate(w.record)}
+    return {q: rec[:keep, k].astype(types.dtype(t)) for k, (q, t) in enumerate(zip(w.record, w.rec_types))}
 
 
 class Timeout(RunError):
@@ -302,27 +380,37 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
     N, every = sc.n_steps, sc.record_every
     n_rows = N // every + 1 + (1 if N % every else 0)
     times = sc.start_time + np.minimum(np.arange(n_rows) * every, N) * sc.step
-    rec = np.full((n_rows, len(w.rec)), np.nan)
+    if engine == "native" and not w.real_only:
+        engine = "python"                          # the typed Python loop runs everything but Real-only FMI 2.0
+    rec = np.full((n_rows, len(w.rec)), np.nan, dtype=np.float64 if w.real_only else object)
     loop = native.Loop(w, sc, rec) if engine == "native" else None
     start = time.perf_counter()
     timed = deadline is not None or progress
     bar = _progress_bar(sc, progress)
     n, m = 0, FIRST_CHUNK if timed else CHUNK
-    diverged = None
+    diverged = stopped = None
     try:
         while n < N:
             m = min(m, N - n)
             t_start = time.perf_counter()
             final_row = n_rows - 1 if n + m == N else -1
             t_chunk = sc.start_time + np.arange(n, n + m + 1) * sc.step
-            src = np.empty((m + 1, len(w.sources)))
+            src = np.empty((m + 1, len(w.sources)), dtype=np.float64 if w.real_only else object)
             for k, (_, _, sig) in enumerate(w.sources):
                 src[:, k] = sig(t_chunk)
             if loop is not None:
                 failure = loop.run(sc.start_time, sc.step, n, m, src, final_row)
             else:
                 failure = _python_chunk(sc, w, n, m, src, rec, final_row)
+            if failure is not None:
+                stopped = _requested_stop(sc, w, failure)
+                if stopped is not None and stopped.sampled:
+                    times[stopped.keep - 1] = stopped.time
+                    failure = None
             try:
+                if stopped is not None:
+                    _check_divergence(sc, w, rec, slice(n // every, stopped.keep), times)
+                    break
                 if failure is None:  # rows of the points n .. n + m - 1 (and the final row) are written now
                     last = n_rows if final_row >= 0 else (n + m - 1) // every + 1
                     _check_divergence(sc, w, rec, slice(n // every, last), times)
@@ -344,8 +432,15 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
     wall = time.perf_counter() - start
     if diverged is not None:                      # keep what was recorded before the divergence
         keep = diverged.row
-        return RunResult(sc.name, sc, times[:keep], {q: rec[:keep, k] for k, q in enumerate(w.record)}, wall,
+        return RunResult(sc.name, sc, times[:keep], _columns(w, rec, keep), wall,
                          engine, {"diverged": str(diverged), "diverged_at": float(times[diverged.row])})
     for inst in w.instances:
-        inst.call("fmi2Terminate", inst.fmu.terminate)
-    return RunResult(sc.name, sc, times, {q: rec[:, k] for k, q in enumerate(w.record)}, wall, engine)
+        try:
+            inst.terminate()
+        except FmuError:
+            if stopped is None:                    # after a requested stop, fmiTerminate may be refused
+                raise
+    if stopped is not None:
+        return RunResult(sc.name, sc, times[:stopped.keep], _columns(w, rec, stopped.keep), wall, engine,
+                         {"stopped": str(stopped), "stopped_at": stopped.time})
+    return RunResult(sc.name, sc, times, _columns(w, rec), wall, engine)

@@ -65,6 +65,8 @@ def compute_metrics(r: RunResult) -> dict[str, Any]:
     true = {k: r.columns[v] for k, v in r.scenario.metrics.get("true_states", {}).items() if v in r.columns}
     est = {k: r.columns[v] for k, v in r.scenario.metrics.get("estimates", {}).items() if v in r.columns}
     m.update(observer_metrics(t, true, est))
+    if "stopped" in r.meta:                      # an FMU ended the run (harness.master.Stopped)
+        m["stopped"], m["stopped_at"] = r.meta["stopped"], r.meta["stopped_at"]
     if "diverged_at" in r.meta:
         m["diverged_at"] = r.meta["diverged_at"]
         for k in ("rise_time", "settling_time", "overshoot", "sse", "offset"):
@@ -82,11 +84,29 @@ def _json_safe(x: Any) -> Any:
     return x
 
 
+def _cells(values: np.ndarray) -> list[str]:
+    """The CSV cells of one column in its type: floats to 17 digits, integers as integers, Booleans 0/1,
+    strings quoted ("" for a quote inside)."""
+    if values.dtype == np.bool_:
+        return ["1" if v else "0" for v in values]
+    if np.issubdtype(values.dtype, np.integer):
+        return [str(int(v)) for v in values]
+    if values.dtype == object:
+        return ['"' + str(v).replace('"', '""') + '"' for v in values]
+    return [format(float(v), ".17g") for v in values]
+
+
 def write_csv(path: Path, r: RunResult) -> None:
-    """result.csv: 'time' first, then 'instance.variable' columns (fmpy.util.read_csv reads it)."""
-    data = np.column_stack([r.time] + [r.columns[c] for c in r.columns])
+    """result.csv: 'time' first, then 'instance.variable' columns, each in its type (fmpy.util.read_csv reads
+    it when no column is a string; pandas.read_csv reads every one)."""
     header = ",".join(["time", *r.columns])
-    write_atomic(path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g"))
+    if all(c.dtype == np.float64 for c in r.columns.values()):          # Real only: NumPy's writer, fast
+        data = np.column_stack([r.time] + [r.columns[c] for c in r.columns])
+        write_atomic(path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g"))
+        return
+    cols = [_cells(r.time.astype(np.float64))] + [_cells(c) for c in r.columns.values()]
+    text = header + "\n" + "".join(",".join(row) + "\n" for row in zip(*cols))
+    write_atomic(path, lambda p: p.write_text(text))
 
 
 def write_json(path: Path, obj: Any) -> None:

@@ -159,6 +159,7 @@ def run_report(out: Path, r: Any, metrics: dict[str, Any]) -> None:
     """DIR/report.html of one run: metrics, the plots in DIR, the scenario as run, the FMUs."""
     sc = r.scenario
     status = f"<p>diverged: {_e(r.meta['diverged'])}</p>" if "diverged" in r.meta else ""
+    status += f"<p>{_e(r.meta['stopped'])}</p>" if "stopped" in r.meta else ""
     sections = [f"<p>{_e(sc.description)}</p>" if sc.description else "", status,
                 f"<p>{sc.n_steps} steps of {sc.step:g} s to {sc.stop_time:g} s, {_e(sc.coupling)} coupling, "
                 f"{_e(r.engine)} loop, {r.wall_time:.3g} s wall-clock</p>",

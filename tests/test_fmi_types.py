@@ -1,0 +1,188 @@
+"""Every FMI type end to end and FMU-requested stops, with FMUs this project did not write (pythonfmu,
+pythonfmu3): expected values from the FMUs' definitions (tests/data/pyfmus) and from fmpy.simulate_fmu."""
+from __future__ import annotations
+
+import json
+
+import fmpy
+import fmpy.util
+import numpy as np
+import pandas as pd
+import pytest
+
+from harness_util import cli
+from pyfmus import build_all, scenario
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    return build_all(tmp_path_factory.mktemp("pyfmus"))
+
+
+def _typed(fmus, stair="Stair", limit=5, extra=""):
+    return f"""
+[experiment]
+stop_time = 1.0
+step = 0.1
+[fmus.stair]
+path = "{fmus[stair]}"
+parameters = {{ limit = {limit}{', prefix = "s"' if stair == "Stair" else ''} }}
+[fmus.echo]
+path = "{fmus['Echo']}"
+[[connections]]
+from = "stair.count"
+to = "echo.n_in"
+[[connections]]
+from = "stair.count"
+to = "echo.r_in"
+[[connections]]
+from = "stair.flag"
+to = "echo.b_in"
+[[connections]]
+from = "stair.label"
+to = "echo.s_in"
+[sources]
+"stair.gain" = {{ type = "constant", value = 2.0 }}
+{extra}"""
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_every_fmi2_type_connected_recorded_and_stopped_by_the_fmu(fmus, tmp_path, engine):
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, _typed(fmus))), "--out", str(out), "--quiet", "--engine", engine)
+    assert p.returncode == 0, p.stderr
+    df = pd.read_csv(out / "result.csv")
+    # Stair stops at its 5th stair: fmi2DoStep from t = 0.5 is discarded with fmi2Terminated
+    assert np.allclose(df["time"], np.arange(6) * 0.1)
+    n = np.arange(6)
+    assert df["stair.count"].dtype == np.int64 and list(df["stair.count"]) == list(n)
+    assert np.allclose(df["stair.x"], 2.0 * 0.1 * n)                      # x' = gain
+    assert list(df["stair.flag"]) == list(n % 2)                          # Booleans as 0/1
+    assert list(df["stair.label"]) == ["start"] + [f"s{k}" for k in n[1:]]    # a String parameter as prefix
+    assert '"s3"' in (out / "result.csv").read_text()                     # strings quoted
+    # Gauss-Seidel: echo steps after stair, on its refreshed outputs (Integer -> Real on r_in)
+    assert list(df["echo.n_out"][1:]) == list(2 * n[1:]) and np.allclose(df["echo.r_out"][1:], 3.0 * n[1:])
+    assert list(df["echo.b_out"][1:]) == list(1 - n[1:] % 2)
+    assert list(df["echo.s_out"][1:]) == [f"s{k}!" for k in n[1:]]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["stopped"] == "stopped by stair at t = 0.5 s" and m["run"]["engine"] == "python"
+    assert "stopped by stair at t = 0.5 s" in (out / "report.html").read_text()
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_a_real_only_pythonfmu_system_runs_in_the_native_loop_and_matches_fmpy(fmus, tmp_path, engine):
+    body = f"""
+[experiment]
+stop_time = 1.0
+step = 0.1
+[fmus.stair]
+path = "{fmus['Stair']}"
+parameters = {{ limit = 5 }}
+[sources]
+"stair.gain" = {{ type = "constant", value = 2.0 }}
+[record]
+variables = ["stair.x"]
+"""
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, body)), "--out", str(out), "--quiet", "--engine", engine)
+    assert p.returncode == 0, p.stderr
+    ours = fmpy.util.read_csv(out / "result.csv")
+    ref = fmpy.simulate_fmu(str(fmus["Stair"]), stop_time=1.0, output_interval=0.1,
+                            start_values={"limit": 5, "gain": 2.0}, output=["x"])
+    assert len(ours) == 6 and np.array_equal(ours["time"], ref["time"][:6])
+    assert np.max(np.abs(ours["stair.x"] - ref["x"][:6])) < 1e-14           # fmpy's steps: grid differences
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["run"]["engine"] == engine and m["stopped"] == "stopped by stair at t = 0.5 s"
+
+
+def test_fmi3_types_alone_match_fmpy(fmus, tmp_path):
+    body = f"""
+[experiment]
+stop_time = 1.0
+step = 0.1
+[fmus.stair]
+path = "{fmus['Stair3']}"
+parameters = {{ limit = 6 }}
+[sources]
+"stair.gain" = {{ type = "constant", value = 2.0 }}
+[record]
+variables = ["stair.count", "stair.big", "stair.x", "stair.flag"]
+"""
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, body)), "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    ours = pd.read_csv(out / "result.csv", dtype={"stair.big": np.uint64})
+    ref = fmpy.simulate_fmu(str(fmus["Stair3"]), stop_time=1.0, output_interval=0.1,
+                            start_values={"limit": 6, "gain": 2.0}, output=["count", "big", "x", "flag"])
+    # terminateSimulation from the step at t = 0.6: that step completes, its end (0.7) is the last row
+    assert len(ours) == 8 and np.allclose(ours["time"], ref["time"][:8])
+    assert list(ours["stair.count"]) == list(ref["count"][:8])
+    assert list(ours["stair.big"]) == [int(v) for v in ref["big"][:8]] and ours["stair.big"].iloc[6] == 6 * 2 ** 40
+    # fmpy steps by differences of its grid points (0.7 - 0.6 != 0.1 in binary), the harness by h: a few ulps
+    assert np.max(np.abs(ours["stair.x"] - ref["x"][:8])) < 1e-14
+    assert list(ours["stair.flag"]) == list(ref["flag"][:8])
+    assert json.loads((out / "metrics.json").read_text())["stopped"] == "stopped by stair at t = 0.7 s"
+
+
+def test_fmi3_and_fmi2_fmus_in_one_scenario_with_an_int64_step_source(fmus, tmp_path):
+    extra = '"stair.k" = { type = "step", before = 1, after = 2, time = 0.25 }\n'
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, _typed(fmus, "Stair3", 6, extra))), "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    df = pd.read_csv(out / "result.csv")
+    # k = 1 for the steps from t < 0.25, then 2: count 0 1 2 3 5 7, then the stop at 7 >= 6
+    count = [0, 1, 2, 3, 5, 7, 7]
+    assert list(df["stair.count"]) == count and list(df["stair.k"]) == [1, 1, 1, 2, 2, 2, 2]
+    assert list(df["echo.n_out"][1:]) == [2 * c for c in count[1:]]
+    assert np.allclose(df["echo.r_out"][1:], [3.0 * c for c in count[1:]])      # Int32 -> Real
+    assert list(df["echo.s_out"][1:]) == [f"n{c}!" for c in count[1:]]
+    assert json.loads((out / "metrics.json").read_text())["stopped"] == "stopped by stair at t = 0.6 s"
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda t: t.replace('from = "stair.flag"', 'from = "stair.x"'),
+     "connection stair.x (Real) -> echo.b_in (Boolean): the types do not match"),
+    (lambda t: t.replace('from = "stair.count"\nto = "echo.n_in"', 'from = "stair.x"\nto = "echo.n_in"'),
+     "connection stair.x (Real) -> echo.n_in (Integer): the types do not match"),
+    (lambda t: t + '"echo.n_in" = { type = "sine", amplitude = 1, frequency = 1 }\n',
+     "n_in is Integer: a sine source cannot drive it"),
+    (lambda t: t.replace('to = "echo.n_in"', 'to = "echo.r_out"'), "is a output variable, not input"),
+    (lambda t: t.replace("limit = 5", "limit = 5.5"), "stair.limit is Integer, got 5.5"),
+    (lambda t: t.replace('prefix = "s"', "prefix = 3"), "stair.prefix is String (a quoted string), got 3"),
+])
+def test_type_refusals_are_one_line_at_check_time(fmus, tmp_path, change, words):
+    text = change(_typed(fmus))
+    if "echo.n_in\" = {" in text:                         # a second driver: drop the connection to n_in
+        text = text.replace('[[connections]]\nfrom = "stair.count"\nto = "echo.n_in"\n', "")
+    p = cli("check", str(scenario(tmp_path, text)))
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and words in p.stderr, p.stderr
+
+
+def test_discrete_table_sources_hold_and_multi_column_files_need_a_column(fmus, tmp_path):
+    (tmp_path / "in.csv").write_text("time,n,label\n0,1,a\n0.25,4,b\n0.45,9,c\n")
+    body = f"""
+[experiment]
+stop_time = 0.6
+step = 0.1
+[fmus.echo]
+path = "{fmus['Echo']}"
+[sources]
+"echo.n_in" = {{ type = "table", file = "in.csv", column = "n" }}
+"echo.s_in" = {{ type = "table", file = "in.csv", column = "label" }}
+"echo.b_in" = {{ type = "square", low = false, high = true, period = 0.4 }}
+[record]
+variables = ["echo.n_in", "echo.s_in", "echo.b_in"]
+"""
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, body)), "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    df = pd.read_csv(out / "result.csv")
+    assert list(df["echo.n_in"]) == [1, 1, 1, 4, 4, 9, 9]                  # held, never interpolated
+    assert list(df["echo.s_in"]) == ["a", "a", "a", "b", "b", "c", "c"]
+    assert list(df["echo.b_in"]) == [1, 1, 0, 0, 1, 1, 0]
+    for old, new, words in (
+            (', column = "n"', "", "in.csv has 2 data columns (n, label); choose one with column"),
+            ('column = "n"', 'column = "m"', "has no column 'm' (columns: n, label)"),
+            ('column = "n" }', 'column = "n", interpolation = "linear" }', "a discrete input holds its previous")):
+        p = cli("check", str(scenario(tmp_path, body.replace(old, new, 1), "bad")))
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and words in p.stderr, p.stderr
