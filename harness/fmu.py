@@ -44,9 +44,6 @@ class Unpacked:
         self.md = read_description(path)
         if self.md.fmiVersion not in ("2.0", "3.0"):
             raise ScenarioError(f"{path}: FMI {self.md.fmiVersion} FMU; the harness runs FMI 2.0 and 3.0")
-        if self.md.coSimulation is None:
-            raise ScenarioError(f"{path}: has no Co-Simulation interface (a Model Exchange-only FMU needs "
-                                "interface = \"me\", which this harness does not run yet)")
         self.fmi3 = self.md.fmiVersion == "3.0"
         self.path = path
         self._dir: str | None = None
@@ -203,24 +200,52 @@ class Instance:
         self.fmu.freeInstance()
 
 
+def check_interface(unpacked: Unpacked, interface: str, where: str) -> None:
+    """Can the FMU run through `interface` ('cs', or 'me' through the Model Exchange adapter)? One-line
+    ScenarioError if not."""
+    if interface == "me":
+        _me_adapter(unpacked, where)
+        if unpacked.md.modelExchange is None:
+            raise ScenarioError(f"{where}: {unpacked.path.name} has no Model Exchange interface")
+    elif unpacked.md.coSimulation is None:
+        raise ScenarioError(f"{where}: {unpacked.path.name} has no Co-Simulation interface (a Model Exchange-only "
+                            "FMU needs interface = \"me\")")
+
+
+def _me_adapter(unpacked: Unpacked, where: str):
+    """The single hook of the Model Exchange adapter: harness.me.cs_instance(unpacked, name) returns an object
+    that looks to the master like an Instance (fmu.doStep/get*/set*, setup, enter/exit_initialization,
+    terminate, getter/setter, fmi3, log)."""
+    try:
+        from .me import cs_instance                # noqa: PLC0415 - optional, another part of the harness
+    except ImportError:
+        raise ScenarioError(f"{where}: interface = \"me\": the Model Exchange adapter (harness/me) is not part "
+                            "of this harness yet") from None
+    return cs_instance
+
+
 class Pool:
     """FMUs extracted once and instances reused across runs (reset between them)."""
 
     def __init__(self) -> None:
         self._unpacked: dict[Path, Unpacked] = {}
-        self._instances: dict[tuple[Path, str], Instance] = {}
+        self._instances: dict[tuple[Path, str, str], Instance] = {}
 
     def unpacked(self, path: Path) -> Unpacked:
         if path not in self._unpacked:
             self._unpacked[path] = Unpacked(path)
         return self._unpacked[path]
 
-    def instance(self, path: Path, name: str) -> Instance:
-        """A fresh-state instance: new, or an earlier one after fmi2Reset."""
-        key = (path, name)
+    def instance(self, path: Path, name: str, interface: str = "cs") -> Instance:
+        """A fresh-state instance: new, or an earlier one after fmi2Reset; interface 'me' through the Model
+        Exchange adapter (check_interface)."""
+        key = (path, name, interface)
         inst = self._instances.get(key)
         if inst is None:
-            inst = self._instances[key] = Instance(self.unpacked(path), name)
+            un = self.unpacked(path)
+            check_interface(un, interface, str(path))
+            make = Instance if interface == "cs" else _me_adapter(un, str(path))
+            inst = self._instances[key] = make(un, name)
         elif inst.used:
             inst.log.clear()
             inst.categories.clear()

@@ -34,7 +34,7 @@ from fmpy.fmi1 import FMICallException
 
 from . import types
 from .errors import FmuError, RunError, ScenarioError
-from .fmu import FMI2_DISCARD, Instance, Pool
+from .fmu import FMI2_DISCARD, Instance, Pool, check_interface
 from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
@@ -97,8 +97,8 @@ def _check_type(inst: str, var: Any, value: Any, where: str) -> None:
 def resolve(sc: Scenario, pool: Pool) -> Wiring:
     """Check every name of the scenario against the FMUs; instances come fresh (or reset) from the pool."""
     where = str(sc.source_file or sc.name)
-    for spec in sc.fmus.values():
-        pool.unpacked(spec.path)                                 # FMU exists and is readable
+    for inst_name, spec in sc.fmus.items():                      # FMU exists, is readable, has the interface
+        check_interface(pool.unpacked(spec.path), spec.interface, f"{where} [fmus.{inst_name}]")
     names = list(sc.fmus)
     index = {n: i for i, n in enumerate(names)}
 
@@ -131,7 +131,11 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
         conn_names.append(f"{c.src} -> {c.dst}")
     sources, source_types = [], []
     for dst, spec in sc.sources.items():
-        df, dv = lookup(dst, "source for", {"input"})
+        if spec.get("input_file"):                               # a column of [fmus.X] input_file
+            spec = {k: v for k, v in spec.items() if k != "input_file"}
+            df, dv = lookup(dst, f"input_file {Path(spec['file']).name}: column", {"input"})
+        else:
+            df, dv = lookup(dst, "source for", {"input"})
         if dst in driven:
             raise ScenarioError(f"{where}: input '{dst}' is driven twice ({driven[dst]} and a {spec['type']} source)")
         driven[dst] = f"a {spec['type']} source"
@@ -156,7 +160,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                 raise ScenarioError(f"{where} [fmus.{n}.parameters]: {n}.{p} is a {v.causality} variable "
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
-    instances = [pool.instance(sc.fmus[n].path, n) for n in names]
+    instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface) for n in names]
     return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types)
 
 

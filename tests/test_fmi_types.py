@@ -186,3 +186,47 @@ variables = ["echo.n_in", "echo.s_in", "echo.b_in"]
             ('column = "n" }', 'column = "n", interpolation = "linear" }', "a discrete input holds its previous")):
         p = cli("check", str(scenario(tmp_path, body.replace(old, new, 1), "bad")))
         assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and words in p.stderr, p.stderr
+
+
+def test_a_scenario_of_only_an_fmu_path_runs_its_default_experiment_and_records_its_outputs(fmus, tmp_path):
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, f'[fmus.echo]\npath = "{fmus["Echo"]}"\n')), "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    df = pd.read_csv(out / "result.csv")
+    assert np.allclose(df["time"], np.arange(11) * 0.05)                  # Echo's DefaultExperiment
+    assert list(df.columns) == ["time", "echo.n_out", "echo.r_out", "echo.b_out", "echo.s_out"]
+    assert list(df["echo.s_out"]) == ["!"] * 11 and list(df["echo.b_out"]) == [1] * 11
+
+
+def test_our_plant_alone_over_its_default_experiment_matches_fmpy(tmp_path):
+    from fmuutil import FMU_DIR
+    plant = FMU_DIR / "GlueDosingPlant.fmu"
+    out = tmp_path / "out"
+    body = f'[fmus.plant]\npath = "{plant}"\n[sources]\n"plant.u" = {{ type = "constant", value = 98.0 }}\n'
+    p = cli("run", str(scenario(tmp_path, body)), "--out", str(out), "--quiet", "--no-plots")
+    assert p.returncode == 0, p.stderr
+    ours = fmpy.util.read_csv(out / "result.csv")
+    step = float(fmpy.read_model_description(str(plant)).defaultExperiment.stepSize)     # fmpy's CS step
+    ref = fmpy.simulate_fmu(str(plant), start_values={"u": 98.0}, output=["y"], fmi_type="CoSimulation",
+                            output_interval=step)
+    assert ours["time"][-1] == 10.0 and len(ours) == len(ref) == 10001
+    assert np.max(np.abs(ours["plant.y"] - ref["y"])) < 1e-9 * np.max(np.abs(ref["y"]))
+
+
+def test_an_input_file_maps_its_columns_to_inputs_by_name(fmus, tmp_path):
+    (tmp_path / "echo_in.csv").write_text('"time","n_in","r_in","s_in"\n0,1,0.0,a\n0.2,2,2.0,b\n0.5,3,5.0,c\n')
+    body = f'[fmus.echo]\npath = "{fmus["Echo"]}"\ninput_file = "echo_in.csv"\n'
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, body)), "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    df = pd.read_csv(out / "result.csv")
+    t = np.arange(11) * 0.05
+    assert list(df["echo.n_in"]) == [1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 3]                 # Integer: held
+    assert np.allclose(df["echo.r_in"], np.interp(t, [0, 0.2, 0.5], [0, 2, 5]))       # Real: linear
+    assert list(df["echo.s_in"]) == ["a"] * 4 + ["b"] * 6 + ["c"]
+    for header, words in (('"time","n_in","bogus"', "input_file echo_in.csv: column 'echo.bogus': Echo has no "
+                                                    "variable 'bogus'"),
+                          ('"time","n_in","r_out"', "'echo.r_out' is a output variable, not input")):
+        (tmp_path / "echo_in.csv").write_text(f"{header}\n0,1,2\n1,1,2\n")
+        p = cli("check", str(scenario(tmp_path, body)))
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and words in p.stderr, p.stderr

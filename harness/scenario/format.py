@@ -27,6 +27,7 @@ class FmuSpec:
     name: str
     path: Path
     parameters: dict[str, Any] = field(default_factory=dict)
+    interface: str = "cs"                       # "me": through the Model Exchange adapter (harness.fmu)
 
 
 @dataclass
@@ -140,10 +141,55 @@ def variants(raw: dict, where: str) -> list[tuple[str, dict]]:
     return out
 
 
+def _default_experiment(fmus: dict[str, FmuSpec], exp: dict, w: str) -> dict:
+    """[experiment] with start_time, stop_time and step taken, where the scenario leaves them out, from the
+    DefaultExperiment of the first FMU (in [fmus] order) that declares each; the error names what is missing."""
+    need = [k for k in ("start_time", "stop_time", "step") if k not in exp]
+    if not need:
+        return exp
+    from ..fmu import read_description
+    attr = {"start_time": "startTime", "stop_time": "stopTime", "step": "stepSize"}
+    out = dict(exp)
+    for spec in fmus.values():
+        d = read_description(spec.path).defaultExperiment
+        for k in [k for k in need if k not in out]:
+            value = getattr(d, attr[k], None) if d is not None else None
+            if value is not None:
+                out[k] = float(value)
+    for k in ("stop_time", "step"):
+        if k not in out:
+            raise ScenarioError(f"{w}: '{k}' is missing and no FMU declares a DefaultExperiment {attr[k]}")
+    return out
+
+
+def _input_file(inst: str, spec: dict, base_dir: Path, sources: dict, wf: str) -> None:
+    """[fmus.X] input_file: one table source per data column, mapped by name to the input X.<column> (the
+    layout of the FMI cross-check's and fmpy's *_in.csv); resolve() refuses a column that names no input."""
+    from ..signals import read_table
+    header, _ = read_table(base_dir / spec["input_file"], f"{wf} input_file")
+    for column in header[1:]:
+        dst = f"{inst}.{column}"
+        if dst in sources:
+            raise ScenarioError(f"{wf}: input_file column '{column}' drives {dst}, which [sources] drives too")
+        sources[dst] = {"type": "table", "file": str(base_dir / spec["input_file"]), "column": column,
+                        "input_file": True}
+
+
 def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     """Check a raw (merged) scenario table and turn it into a Scenario."""
-    exp = _table(raw, "experiment", where)
+    fmus_raw = _table(raw, "fmus", where)
+    if not fmus_raw:
+        raise ScenarioError(f"{where}: no [fmus.<instance>] table")
+    fmus: dict[str, FmuSpec] = {}
+    for inst, spec in fmus_raw.items():
+        wf = f"{where} [fmus.{inst}]"
+        if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
+            raise ScenarioError(f"{wf}: needs a string 'path' to the .fmu")
+        params = _table(spec, "parameters", wf)
+        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params), spec.get("interface", "cs"))
+
     w = f"{where} [experiment]"
+    exp = _default_experiment(fmus, _table(raw, "experiment", where), w)
     start = _number(exp, "start_time", w, 0.0)
     stop = _number(exp, "stop_time", w)
     step = _number(exp, "step", w, positive=True)
@@ -166,17 +212,6 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
         raise ScenarioError(f"{w}: max_record_bytes must be an integer >= 1, not {limit!r}")
 
-    fmus_raw = _table(raw, "fmus", where)
-    if not fmus_raw:
-        raise ScenarioError(f"{where}: no [fmus.<instance>] table")
-    fmus: dict[str, FmuSpec] = {}
-    for inst, spec in fmus_raw.items():
-        wf = f"{where} [fmus.{inst}]"
-        if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
-            raise ScenarioError(f"{wf}: needs a string 'path' to the .fmu")
-        params = _table(spec, "parameters", wf)
-        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params))
-
     conns = []
     conn_list = raw.get("connections", [])
     if not isinstance(conn_list, list):
@@ -186,16 +221,19 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
             raise ScenarioError(f"{where}: connections[{i}] needs string 'from' and 'to'")
         conns.append(Connection(c["from"], c["to"]))
 
-    sources = _table(raw, "sources", where)
+    sources = dict(_table(raw, "sources", where))
     for dst, src in sources.items():
         if not isinstance(src, dict) or not isinstance(src.get("type"), str):
             raise ScenarioError(f"{where} [sources]: '{dst}' needs a table with a string 'type'")
+    for inst, spec in fmus_raw.items():
+        if "input_file" in spec:
+            _input_file(inst, spec, base_dir, sources, f"{where} [fmus.{inst}]")
 
     rec = _table(raw, "record", where).get("variables")
     if rec is not None and (not isinstance(rec, list) or not all(isinstance(v, str) for v in rec)):
         raise ScenarioError(f"{where} [record]: 'variables' must be an array of 'instance.variable' strings")
     metrics = _table(raw, "metrics", where)
     return Scenario(name=name, description=str(raw.get("description", "")), fmus=fmus, connections=conns,
-                    sources=dict(sources), start_time=start, stop_time=stop, step=step, coupling=coupling,
+                    sources=sources, start_time=start, stop_time=stop, step=step, coupling=coupling,
                     record_every=every, record=rec, metrics=dict(metrics), divergence_bound=bound,
                     on_divergence=on_div, max_record_bytes=limit)

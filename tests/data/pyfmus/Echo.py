@@ -1,11 +1,12 @@
 """FMI 2.0 Co-Simulation test FMU (pythonfmu): inputs of every type, outputs computed from them at each step:
-n_out = 2 n_in, r_out = 3 r_in, b_out = not b_in, s_out = s_in + "!"."""
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+n_out = 2 n_in, r_out = 3 r_in, b_out = not b_in, s_out = s_in + "!". DefaultExperiment 0 .. 0.5 s, step 0.05."""
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
 
 class Echo(Fmi2Slave):
     author = "glue-dosing harness tests"
     description = "Echo of every FMI 2.0 type"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.5, step_size=0.05)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
