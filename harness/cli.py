@@ -1,4 +1,4 @@
-"""Command line: python -m harness run | compare | check | info | ssp | container | sweep | tune
+"""Command line: python -m harness run | compare | check | info | simulate | ssp | container | sweep | tune
 (docs/harness-cli.md)."""
 from __future__ import annotations
 
@@ -210,6 +210,15 @@ def cmd_tune(a: argparse.Namespace) -> None:
               + ", ".join(f"{k} = {v:g}" for k, v in s["gains"].items()) + f"  ({a.out}/report.md)")
 
 
+def cmd_simulate(a: argparse.Namespace) -> None:
+    """harness simulate FMU: one FMU without a scenario file (like fmpy simulate)."""
+    from .simulate import simulate
+    r, path = simulate(a.fmu, a.output, a.start_time, a.stop_time, a.step, a.input, a.set, a.interface, a.record,
+                       a.engine, progress=not a.quiet)
+    print(f"{a.fmu}: {len(r.time)} rows, t = {r.time[0]:g} .. {r.time[-1]:g} s -> {path}"
+          + (f" ({r.meta['stopped']})" if "stopped" in r.meta else ""))
+
+
 SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
             "experiment.stop_time=2); VALUE in TOML syntax; repeatable, applied after the variants")
 
@@ -271,6 +280,21 @@ def _parser() -> _Parser:
     i = sub.add_parser("info", help="print the variables of an FMU (read from the archive, not extracted)")
     i.add_argument("fmu", help="the .fmu file")
     i.set_defaults(fn=cmd_info)
+    m = sub.add_parser("simulate", help="simulate one FMU without a scenario file (like fmpy simulate)")
+    m.add_argument("fmu", help="the .fmu file (FMI 2.0 or 3.0)")
+    m.add_argument("--start-time", type=float, help="default: the FMU's DefaultExperiment, else 0")
+    m.add_argument("--stop-time", type=float, help="default: the FMU's DefaultExperiment stopTime")
+    m.add_argument("--step", type=float, help="communication step [s]; default: the DefaultExperiment stepSize")
+    m.add_argument("--input", metavar="IN.CSV", help="CSV: time, then one column per input, by name")
+    m.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a start value (TOML syntax: 2.5, 3, true, \"text\"), repeatable")
+    m.add_argument("--record", action="append", default=[], metavar="NAME",
+                   help="a variable to record, repeatable (default: every output and every driven input)")
+    m.add_argument("--output", metavar="OUT.CSV", help="the result CSV (default: FMUNAME_out.csv)")
+    m.add_argument("--interface", choices=("cs", "me"), default="cs", help="Co-Simulation or Model Exchange")
+    m.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="stepping loop")
+    m.add_argument("--quiet", action="store_true", help="no progress display")
+    m.set_defaults(fn=cmd_simulate)
     s = sub.add_parser("ssp", help="export a scenario as an SSP 1.0 package")
     s.add_argument("scenario", help="scenario file (.toml) without variants")
     s.add_argument("--out", required=True, help="the .ssp file to write")

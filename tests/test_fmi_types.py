@@ -230,3 +230,22 @@ def test_an_input_file_maps_its_columns_to_inputs_by_name(fmus, tmp_path):
         (tmp_path / "echo_in.csv").write_text(f"{header}\n0,1,2\n1,1,2\n")
         p = cli("check", str(scenario(tmp_path, body)))
         assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and words in p.stderr, p.stderr
+
+
+def test_simulate_one_fmu_like_fmpy_simulate(fmus, tmp_path):
+    (tmp_path / "in.csv").write_text("time,gain\n0,1.0\n0.5,3.0\n1.0,3.0\n")
+    out = tmp_path / "stair.csv"
+    p = cli("simulate", str(fmus["Stair"]), "--stop-time", "1", "--step", "0.1", "--input", str(tmp_path / "in.csv"),
+            "--set", "limit=7", "--set", 'prefix="p"', "--output", str(out), "--quiet", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "stopped by Stair at t = 0.7 s" in p.stdout
+    ours = pd.read_csv(out)
+    signal = np.array([(0.0, 1.0), (0.5, 3.0), (1.0, 3.0)], dtype=[("time", float), ("gain", float)])
+    ref = fmpy.simulate_fmu(str(fmus["Stair"]), stop_time=1.0, output_interval=0.1, input=signal,
+                            start_values={"limit": 7}, output=["count", "x"])
+    assert list(ours.columns) == ["time", "gain", "count", "x", "flag", "label"]     # fmpy's names
+    assert len(ours) == 8 and list(ours["count"]) == list(ref["count"][:8])
+    assert np.max(np.abs(ours["x"] - ref["x"][:8])) < 1e-12
+    assert list(ours["label"][1:]) == [f"p{k}" for k in range(1, 8)]
+    me = cli("simulate", str(fmus["Echo"]), "--interface", "me")
+    assert me.returncode == 2 and len(me.stderr.strip().splitlines()) == 1 and 'interface = "me"' in me.stderr
