@@ -51,6 +51,7 @@ def test_every_fmi2_type_connected_recorded_and_stopped_by_the_fmu(fmus, tmp_pat
     out = tmp_path / "out"
     p = cli("run", str(scenario(tmp_path, _typed(fmus))), "--out", str(out), "--quiet", "--engine", engine)
     assert p.returncode == 0, p.stderr
+    assert p.stdout == ""                                                 # no [metrics]: no empty table
     df = pd.read_csv(out / "result.csv")
     # Stair stops at its 5th stair: fmi2DoStep from t = 0.5 is discarded with fmi2Terminated
     assert np.allclose(df["time"], np.arange(6) * 0.1)

@@ -157,6 +157,8 @@ def table(rows: list[tuple[str, dict[str, Any]]]) -> str:
     map); a run with several reference edges (a square reference) gets one more line per later edge with
     that edge's rise time, settling time and overshoot."""
     keys = [k for k in METRIC_KEYS if any(k in m for _, m in rows)]
+    if not keys:                                 # no [metrics] roles: no table (not an empty one)
+        return ""
     units: dict[str, str] = {}
     for _, m in rows:
         for k, u in m.get("units", {}).items():
