@@ -12,8 +12,8 @@ Communication points are t_n = start + n H (never accumulated). At every point t
    - jacobi: no refresh; every connection carries its t_n value, held over [t_n, t_{n+1}].
 The native loop (harness/native) and the Python loop below implement exactly this; the Python loop is
 the reference the tests compare against and the fallback when the native library is not built. The native
-loop runs systems of FMI 2.0 FMUs that move only Real values; any other system (an Integer, Boolean, String
-or Enumeration connection, source or recorded variable, or an FMI 3.0 FMU) runs in the typed Python loop.
+loop runs systems of FMI 2.0 FMUs that move Real, Integer, Enumeration and Boolean values; a system with a
+String connection, source or recorded variable, or with an FMI 3.0 FMU, runs in the typed Python loop.
 
 An FMU may end the run itself (fmi2DoStep returns fmi2Discard with fmi2Terminated true; fmi3DoStep sets
 terminateSimulation): the run stops there, keeps every row recorded until then and says `stopped by
@@ -60,10 +60,11 @@ class Wiring:
     rec_types: list[str] = field(default_factory=list)
 
     @property
-    def real_only(self) -> bool:
-        """Only FMI 2.0 FMUs and only Real values moved: what the native loop runs."""
-        return (not any(i.fmi3 for i in self.instances) and all(t == ("Real", "Real") for t in self.conn_types)
-                and all(t == "Real" for t in self.source_types + self.rec_types))
+    def native_types(self) -> bool:
+        """Only FMI 2.0 FMUs moving Real, Integer, Enumeration and Boolean values: what the native loop runs
+        (and what a float64 recording holds exactly)."""
+        moved = [t for c in self.conn_types for t in c] + self.source_types + self.rec_types
+        return not any(i.fmi3 for i in self.instances) and all(t in native.TYPES for t in moved)
 
     @property
     def float_rec(self) -> list[int]:
@@ -272,7 +273,7 @@ class Diverged(RunError):
 
 def _check_divergence(sc: Scenario, w: Wiring, rec: np.ndarray, rows: slice, times: np.ndarray) -> None:
     """The recorded float variables of `rows` must be finite and within the divergence bound."""
-    if rec.dtype == np.float64:
+    if all(t == "Real" for t in w.rec_types):
         block, names = rec[rows], w.record
     else:                                          # typed recording: only its float columns
         cols = w.float_rec
@@ -340,7 +341,7 @@ def _requested_stop(sc: Scenario, w: Wiring, failure: native.Failure) -> Stopped
 
 def _columns(w: Wiring, rec: np.ndarray, keep: int | None = None) -> dict[str, np.ndarray]:
     """The recorded columns, each with the NumPy type of its FMI type (harness.types.dtype)."""
-    if rec.dtype == np.float64:
+    if all(t == "Real" for t in w.rec_types):
         return {q: rec[:keep, k] for k, q in enumerate(w.record)}
     return {q: rec[:keep, k].astype(types.dtype(t)) for k, (q, t) in enumerate(zip(w.record, w.rec_types))}
 
@@ -384,9 +385,9 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
     N, every = sc.n_steps, sc.record_every
     n_rows = N // every + 1 + (1 if N % every else 0)
     times = sc.start_time + np.minimum(np.arange(n_rows) * every, N) * sc.step
-    if engine == "native" and not w.real_only:
-        engine = "python"                          # the typed Python loop runs everything but Real-only FMI 2.0
-    rec = np.full((n_rows, len(w.rec)), np.nan, dtype=np.float64 if w.real_only else object)
+    if engine == "native" and not w.native_types:
+        engine = "python"                          # the typed Python loop runs Strings and FMI 3.0
+    rec = np.full((n_rows, len(w.rec)), np.nan, dtype=np.float64 if w.native_types else object)
     loop = native.Loop(w, sc, rec) if engine == "native" else None
     start = time.perf_counter()
     timed = deadline is not None or progress
@@ -399,7 +400,7 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
             t_start = time.perf_counter()
             final_row = n_rows - 1 if n + m == N else -1
             t_chunk = sc.start_time + np.arange(n, n + m + 1) * sc.step
-            src = np.empty((m + 1, len(w.sources)), dtype=np.float64 if w.real_only else object)
+            src = np.empty((m + 1, len(w.sources)), dtype=np.float64 if w.native_types else object)
             for k, (_, _, sig) in enumerate(w.sources):
                 src[:, k] = sig(t_chunk)
             if loop is not None:

@@ -250,3 +250,21 @@ def test_simulate_one_fmu_like_fmpy_simulate(fmus, tmp_path):
     assert list(ours["label"][1:]) == [f"p{k}" for k in range(1, 8)]
     me = cli("simulate", str(fmus["Echo"]), "--interface", "me")
     assert me.returncode == 2 and len(me.stderr.strip().splitlines()) == 1 and 'interface = "me"' in me.stderr
+
+
+def test_integer_and_boolean_systems_run_in_the_native_loop_as_in_the_python_loop(fmus, tmp_path):
+    text = _typed(fmus).replace('[[connections]]\nfrom = "stair.label"\nto = "echo.s_in"\n', "") + (
+        '[record]\nvariables = ["stair.count", "stair.flag", "echo.n_out", "echo.r_out", "echo.b_out"]\n')
+    runs = {}
+    for engine in ("native", "python"):
+        out = tmp_path / engine
+        p = cli("run", str(scenario(tmp_path, text)), "--out", str(out), "--quiet", "--engine", engine)
+        assert p.returncode == 0, p.stderr
+        assert json.loads((out / "metrics.json").read_text())["run"]["engine"] == engine
+        runs[engine] = (out / "result.csv").read_text()
+    assert runs["native"] == runs["python"]
+    df = pd.read_csv(tmp_path / "native" / "result.csv")
+    n = np.arange(6)
+    assert df["stair.count"].dtype == np.int64 and list(df["stair.count"]) == list(n)
+    assert list(df["echo.n_out"][1:]) == list(2 * n[1:]) and list(df["echo.b_out"][1:]) == list(1 - n[1:] % 2)
+    assert np.allclose(df["echo.r_out"][1:], 3.0 * n[1:])                      # Integer -> Real in C

@@ -19,12 +19,15 @@ if TYPE_CHECKING:
 
 LIBRARY = Path(os.environ.get("HARNESS_NATIVE_LIB",
                               Path(__file__).resolve().parents[2] / "build" / "harness" / "libcosimloop.so"))
-ABI_VERSION = 2
+ABI_VERSION = 3
+# value types of cosim_loop.c (COSIM_REAL ...) by FMI 2.0 type; a system with any other type (String, FMI 3.0)
+# runs in the typed Python loop of harness/master.py
+TYPES = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}
 _lib = None
 
 # failure kinds and calls of CosimResult (cosim_loop.c)
 OK, STATUS, NON_FINITE, BAD_ARGUMENT = 0, 1, 2, 3
-CALLS = {0: "fmi2SetReal", 1: "fmi2GetReal", 2: "fmi2DoStep"}
+CALLS = {0: "fmi2Set", 1: "fmi2Get", 2: "fmi2DoStep"}
 WHERE = {0: "connection", 1: "source", 2: "record", 3: "doStep"}
 
 _IP, _UP, _DP, _VP = C.POINTER(C.c_int), C.POINTER(C.c_uint), C.POINTER(C.c_double), C.POINTER(C.c_void_p)
@@ -33,12 +36,14 @@ _IP, _UP, _DP, _VP = C.POINTER(C.c_int), C.POINTER(C.c_uint), C.POINTER(C.c_doub
 class _Loop(C.Structure):
     _fields_ = [("abi_version", C.c_int), ("struct_size", C.c_size_t),
                 ("n_fmus", C.c_int), ("comp", _VP), ("do_step", _VP), ("get_real", _VP), ("set_real", _VP),
+                ("get_integer", _VP), ("set_integer", _VP), ("get_boolean", _VP), ("set_boolean", _VP),
                 ("order", _IP), ("jacobi", C.c_int),
                 ("n_conn", C.c_int), ("conn_src", _IP), ("conn_dst", _IP), ("conn_src_vr", _UP),
-                ("conn_dst_vr", _UP),
-                ("n_src", C.c_int), ("src_dst", _IP), ("src_vr", _UP), ("src_values", _DP), ("src_rows", C.c_long),
-                ("n_rec", C.c_int), ("rec_fmu", _IP), ("rec_vr", _UP), ("every", C.c_long), ("rec_out", _DP),
-                ("rec_rows", C.c_long)]
+                ("conn_dst_vr", _UP), ("conn_src_type", _IP), ("conn_dst_type", _IP),
+                ("n_src", C.c_int), ("src_dst", _IP), ("src_vr", _UP), ("src_type", _IP), ("src_values", _DP),
+                ("src_rows", C.c_long),
+                ("n_rec", C.c_int), ("rec_fmu", _IP), ("rec_vr", _UP), ("rec_type", _IP), ("every", C.c_long),
+                ("rec_out", _DP), ("rec_rows", C.c_long)]
 
 
 class _Result(C.Structure):
@@ -101,17 +106,26 @@ class Loop:
         if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.ndim != 2 or rec.shape[1] != len(w.rec):
             raise ValueError("the record buffer must be a C-contiguous float64 array of rows x recorded variables")
         self.rec = rec
+        self._types = {"connection": w.conn_types, "source": w.source_types, "record": w.rec_types}
         fmus = [i.fmu for i in w.instances]
         keep = self._keep = {
             "comp": _array(C.c_void_p, [f.component for f in fmus]),
             "do_step": _array(C.c_void_p, [_fn(f.dll, "fmi2DoStep") for f in fmus]),
             "get_real": _array(C.c_void_p, [_fn(f.dll, "fmi2GetReal") for f in fmus]),
             "set_real": _array(C.c_void_p, [_fn(f.dll, "fmi2SetReal") for f in fmus]),
+            "get_integer": _array(C.c_void_p, [_fn(f.dll, "fmi2GetInteger") for f in fmus]),
+            "set_integer": _array(C.c_void_p, [_fn(f.dll, "fmi2SetInteger") for f in fmus]),
+            "get_boolean": _array(C.c_void_p, [_fn(f.dll, "fmi2GetBoolean") for f in fmus]),
+            "set_boolean": _array(C.c_void_p, [_fn(f.dll, "fmi2SetBoolean") for f in fmus]),
             "order": _array(C.c_int, range(len(fmus))),
             "conn_src": _array(C.c_int, [c[0] for c in w.conns]),
             "conn_src_vr": _array(C.c_uint, [c[1] for c in w.conns]),
             "conn_dst": _array(C.c_int, [c[2] for c in w.conns]),
             "conn_dst_vr": _array(C.c_uint, [c[3] for c in w.conns]),
+            "conn_src_type": _array(C.c_int, [TYPES[t[0]] for t in w.conn_types]),
+            "conn_dst_type": _array(C.c_int, [TYPES[t[1]] for t in w.conn_types]),
+            "src_type": _array(C.c_int, [TYPES[t] for t in w.source_types]),
+            "rec_type": _array(C.c_int, [TYPES[t] for t in w.rec_types]),
             "src_dst": _array(C.c_int, [s[0] for s in w.sources]),
             "src_vr": _array(C.c_uint, [s[1] for s in w.sources]),
             "rec_fmu": _array(C.c_int, [r[0] for r in w.rec]),
@@ -134,5 +148,15 @@ class Loop:
         if r.kind == BAD_ARGUMENT:
             raise RuntimeError(f"native loop refused the chunk (points {n_first}..{n_first + n_steps}): array "
                                "sizes do not match")
-        return Failure(r.kind, r.fmu, r.step, CALLS.get(r.call, "an FMI call"), WHERE.get(r.where, "?"), r.item,
-                       r.status)
+        where = WHERE.get(r.where, "?")
+        return Failure(r.kind, r.fmu, r.step, self._call_name(r.call, where, r.item), where, r.item, r.status)
+
+    def _call_name(self, call: int, where: str, item: int) -> str:
+        """'fmi2GetInteger', 'fmi2SetReal', 'fmi2DoStep' ... of a failed call (its item's type)."""
+        name = CALLS.get(call, "an FMI call")
+        if call not in (0, 1) or where not in self._types or not 0 <= item < len(self._types[where]):
+            return name
+        t = self._types[where][item]
+        if where == "connection":
+            t = t[0] if call == 1 else t[1]
+        return name + ("Integer" if t == "Enumeration" else t)

@@ -2,7 +2,10 @@
  * fills a CosimLoop with the fmi2 function pointers of the FMUs that fmpy has
  * loaded, the connections, the source values of a chunk of steps and the
  * recording buffer; cosim_run() then advances the chunk without returning to
- * Python. Semantics are those of harness/master.py's Python loop (the
+ * Python. Values are fmi2Real, fmi2Integer (also enumerations) or fmi2Boolean,
+ * each connection, source and recorded variable with its type (COSIM_REAL ...);
+ * a connection joins the same type or an Integer output to a Real input;
+ * Integer and Boolean values travel and are recorded as doubles (exact). Semantics are those of harness/master.py's Python loop (the
  * reference implementation, tested to give identical results).
  *
  * Interface contract: the caller checks cosim_abi() (version and sizeof of both
@@ -12,7 +15,9 @@
 #include <stddef.h>
 #include "fmi2FunctionTypes.h"
 
-#define COSIM_ABI_VERSION 2
+#define COSIM_ABI_VERSION 3
+
+enum { COSIM_REAL = 0, COSIM_INTEGER = 1, COSIM_BOOLEAN = 2 };   /* value types */
 
 typedef struct {
     int abi_version;                  /* COSIM_ABI_VERSION of the caller */
@@ -22,19 +27,26 @@ typedef struct {
     fmi2DoStepTYPE **do_step;
     fmi2GetRealTYPE **get_real;
     fmi2SetRealTYPE **set_real;
+    fmi2GetIntegerTYPE **get_integer;
+    fmi2SetIntegerTYPE **set_integer;
+    fmi2GetBooleanTYPE **get_boolean;
+    fmi2SetBooleanTYPE **set_boolean;
     const int *order;                 /* stepping order of the FMUs (n_fmus entries) */
     int jacobi;                       /* 0: Gauss-Seidel, 1: Jacobi */
     int n_conn;                       /* connections src.output -> dst.input */
     const int *conn_src, *conn_dst;
     const fmi2ValueReference *conn_src_vr, *conn_dst_vr;
+    const int *conn_src_type, *conn_dst_type;   /* COSIM_REAL, COSIM_INTEGER, COSIM_BOOLEAN */
     int n_src;                        /* sources: values per communication point, row-major */
     const int *src_dst;
     const fmi2ValueReference *src_vr;
+    const int *src_type;
     const double *src_values;         /* src_rows rows of n_src values: points n_first .. */
     long src_rows;
     int n_rec;                        /* recorded variables */
     const int *rec_fmu;
     const fmi2ValueReference *rec_vr;
+    const int *rec_type;
     long every;                       /* record every k-th communication point */
     double *rec_out;                  /* rec_rows rows of n_rec values, row = n / every */
     long rec_rows;
@@ -80,13 +92,37 @@ static CosimResult fail(int kind, int status, int fmu, long n, int call, int ite
         if (s_ > fmi2Warning) return fail(COSIM_STATUS, (int)s_, (f), (n), (call), (item), (where)); \
     } while (0)
 
+/* read one value of type `type` of FMU f as a double */
+static fmi2Status get_value(const CosimLoop *L, int f, int type, const fmi2ValueReference *vr, double *out)
+{
+    fmi2Status s;
+    fmi2Integer i = 0;
+    if (type == COSIM_REAL) return L->get_real[f](L->comp[f], vr, 1, out);
+    s = type == COSIM_INTEGER ? L->get_integer[f](L->comp[f], vr, 1, &i) : L->get_boolean[f](L->comp[f], vr, 1, &i);
+    *out = type == COSIM_BOOLEAN ? (double)(i != fmi2False) : (double)i;
+    return s;
+}
+
+/* set one value of type `type` of FMU f from a double (whole for Integer and Boolean: checked by the caller) */
+static fmi2Status set_value(const CosimLoop *L, int f, int type, const fmi2ValueReference *vr, const double *v)
+{
+    fmi2Integer i;
+    if (type == COSIM_REAL) return L->set_real[f](L->comp[f], vr, 1, v);
+    if (type == COSIM_INTEGER) {
+        i = (fmi2Integer)*v;
+        return L->set_integer[f](L->comp[f], vr, 1, &i);
+    }
+    i = *v != 0.0 ? fmi2True : fmi2False;
+    return L->set_boolean[f](L->comp[f], vr, 1, &i);
+}
+
 static CosimResult copy_connection(const CosimLoop *L, int k, long n)
 {
     double v;
     const int s = L->conn_src[k], d = L->conn_dst[k];
-    CALL(L->get_real[s](L->comp[s], &L->conn_src_vr[k], 1, &v), s, n, COSIM_CALL_GET, k, 0);
+    CALL(get_value(L, s, L->conn_src_type[k], &L->conn_src_vr[k], &v), s, n, COSIM_CALL_GET, k, 0);
     if (!isfinite(v)) return fail(COSIM_NON_FINITE, 0, s, n, COSIM_CALL_GET, k, 0);
-    CALL(L->set_real[d](L->comp[d], &L->conn_dst_vr[k], 1, &v), d, n, COSIM_CALL_SET, k, 0);
+    CALL(set_value(L, d, L->conn_dst_type[k], &L->conn_dst_vr[k], &v), d, n, COSIM_CALL_SET, k, 0);
     return ok();
 }
 
@@ -96,7 +132,7 @@ static CosimResult sample(const CosimLoop *L, long n, long i, long row)
     CosimResult r = ok();
     for (int k = 0; k < L->n_src; k++) {
         const int d = L->src_dst[k];
-        CALL(L->set_real[d](L->comp[d], &L->src_vr[k], 1, &L->src_values[i * L->n_src + k]), d, n,
+        CALL(set_value(L, d, L->src_type[k], &L->src_vr[k], &L->src_values[i * L->n_src + k]), d, n,
              COSIM_CALL_SET, k, 1);
     }
     for (int k = 0; k < L->n_conn; k++) {
@@ -107,7 +143,7 @@ static CosimResult sample(const CosimLoop *L, long n, long i, long row)
         for (int k = 0; k < L->n_rec; k++) {
             const int f = L->rec_fmu[k];
             double *out = &L->rec_out[row * L->n_rec + k];
-            CALL(L->get_real[f](L->comp[f], &L->rec_vr[k], 1, out), f, n, COSIM_CALL_GET, k, 2);
+            CALL(get_value(L, f, L->rec_type[k], &L->rec_vr[k], out), f, n, COSIM_CALL_GET, k, 2);
             if (!isfinite(*out)) return fail(COSIM_NON_FINITE, 0, f, n, COSIM_CALL_GET, k, 2);
         }
     return r;
@@ -120,6 +156,17 @@ static int indices_ok(const int *idx, int count, int limit)
     return 1;
 }
 
+/* a connection joins the same type, or an Integer output to a Real input */
+static int types_ok(const CosimLoop *L)
+{
+    for (int k = 0; k < L->n_conn; k++) {
+        const int s = L->conn_src_type[k], d = L->conn_dst_type[k];
+        if (s != d && !(s == COSIM_INTEGER && d == COSIM_REAL)) return 0;
+    }
+    return indices_ok(L->conn_src_type, L->n_conn, 3) && indices_ok(L->src_type, L->n_src, 3) &&
+           indices_ok(L->rec_type, L->n_rec, 3);
+}
+
 /* Does the chunk fit the arrays? Rows written: n / every for the points n_first .. n_first + n_steps - 1,
  * plus final_row; source rows read: 0 .. n_steps (the last only with final_row >= 0). */
 static int fits(const CosimLoop *L, long n_first, long n_steps, long final_row)
@@ -128,7 +175,7 @@ static int fits(const CosimLoop *L, long n_first, long n_steps, long final_row)
     if (L->n_fmus < 1 || L->every < 1 || n_first < 0 || n_steps < 0) return 0;
     if (!indices_ok(L->order, L->n_fmus, L->n_fmus) || !indices_ok(L->conn_src, L->n_conn, L->n_fmus) ||
         !indices_ok(L->conn_dst, L->n_conn, L->n_fmus) || !indices_ok(L->src_dst, L->n_src, L->n_fmus) ||
-        !indices_ok(L->rec_fmu, L->n_rec, L->n_fmus))
+        !indices_ok(L->rec_fmu, L->n_rec, L->n_fmus) || !types_ok(L))
         return 0;
     if (L->n_src > 0 && n_steps + (final_row >= 0 ? 1 : 0) > L->src_rows) return 0;
     if (L->n_rec > 0 && n_steps > 0 && (n_first + n_steps - 1) / L->every >= L->rec_rows) return 0;
