@@ -291,7 +291,8 @@ def _parser() -> _Parser:
     m.add_argument("--record", action="append", default=[], metavar="NAME",
                    help="a variable to record, repeatable (default: every output and every driven input)")
     m.add_argument("--output", metavar="OUT.CSV", help="the result CSV (default: FMUNAME_out.csv)")
-    m.add_argument("--interface", choices=("cs", "me"), default="cs", help="Co-Simulation or Model Exchange")
+    m.add_argument("--interface", choices=("cs", "me"),
+                   help="Co-Simulation or Model Exchange (default: CS if the FMU has it, else ME)")
     m.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="stepping loop")
     m.add_argument("--quiet", action="store_true", help="no progress display")
     m.set_defaults(fn=cmd_simulate)

@@ -72,6 +72,8 @@ class Unpacked:
 class Instance:
     """One instance of an FMU (Co-Simulation, or FMI 2.0 Model Exchange for tests), with its log in `log`."""
 
+    fmi3 = False                 # an FMI 3.0 FMU (fmpy's FMU3Slave); else its `fmu` has fmpy's FMI 2.0 API
+
     def __init__(self, unpacked: Unpacked, name: str, kind: str = "CS", logging_on: bool = False):
         self.unpacked, self.name, self.md = unpacked, name, unpacked.md
         self.fmi3 = unpacked.fmi3
@@ -135,7 +137,7 @@ class Instance:
         try:
             if not self.fmu.getBooleanStatus(FMI2_TERMINATED):
                 return None
-        except FMICallException:
+        except (FMICallException, AttributeError):     # AttributeError: an adapter without the status call
             return None
         try:
             return float(self.fmu.getRealStatus(FMI2_LAST_SUCCESSFUL_TIME))
@@ -200,9 +202,15 @@ class Instance:
         self.fmu.freeInstance()
 
 
-def check_interface(unpacked: Unpacked, interface: str, where: str) -> None:
-    """Can the FMU run through `interface` ('cs', or 'me' through the Model Exchange adapter)? One-line
-    ScenarioError if not."""
+def interface_of(unpacked: Unpacked, interface: str | None) -> str:
+    """The interface an FMU runs through: the requested one, else CS when it has it, else ME."""
+    return interface or ("cs" if unpacked.md.coSimulation is not None else "me")
+
+
+def check_interface(unpacked: Unpacked, interface: str | None, where: str) -> None:
+    """Can the FMU run through `interface` ('cs', 'me' through the Model Exchange adapter, None: CS if it
+    has it, else ME)? One-line ScenarioError if not."""
+    interface = interface_of(unpacked, interface)
     if interface == "me":
         _me_adapter(unpacked, where)
         if unpacked.md.modelExchange is None:
@@ -213,15 +221,14 @@ def check_interface(unpacked: Unpacked, interface: str, where: str) -> None:
 
 
 def _me_adapter(unpacked: Unpacked, where: str):
-    """The single hook of the Model Exchange adapter: harness.me.cs_instance(unpacked, name) returns an object
-    that looks to the master like an Instance (fmu.doStep/get*/set*, setup, enter/exit_initialization,
-    terminate, getter/setter, fmi3, log)."""
+    """The single hook of the Model Exchange adapter: harness.me.instance.MeInstance(unpacked, name), an
+    Instance whose `fmu` steps the ME FMU like an FMI 2.0 slave (doStep, get/set by FMI 2.0 function names)."""
     try:
-        from .me import cs_instance                # noqa: PLC0415 - optional, another part of the harness
+        from .me.instance import MeInstance        # noqa: PLC0415 - optional, another part of the harness
     except ImportError:
         raise ScenarioError(f"{where}: interface = \"me\": the Model Exchange adapter (harness/me) is not part "
                             "of this harness yet") from None
-    return cs_instance
+    return MeInstance
 
 
 class Pool:
@@ -236,13 +243,14 @@ class Pool:
             self._unpacked[path] = Unpacked(path)
         return self._unpacked[path]
 
-    def instance(self, path: Path, name: str, interface: str = "cs") -> Instance:
+    def instance(self, path: Path, name: str, interface: str | None = None) -> Instance:
         """A fresh-state instance: new, or an earlier one after fmi2Reset; interface 'me' through the Model
-        Exchange adapter (check_interface)."""
+        Exchange adapter (check_interface; None: CS if the FMU has it)."""
+        un = self.unpacked(path)
+        interface = interface_of(un, interface)
         key = (path, name, interface)
         inst = self._instances.get(key)
         if inst is None:
-            un = self.unpacked(path)
             check_interface(un, interface, str(path))
             make = Instance if interface == "cs" else _me_adapter(un, str(path))
             inst = self._instances[key] = make(un, name)

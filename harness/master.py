@@ -31,6 +31,7 @@ import numpy as np
 
 from . import native
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
 
 from . import types
 from .errors import FmuError, RunError, ScenarioError
@@ -64,7 +65,7 @@ class Wiring:
         """Only FMI 2.0 FMUs moving Real, Integer, Enumeration and Boolean values: what the native loop runs
         (and what a float64 recording holds exactly)."""
         moved = [t for c in self.conn_types for t in c] + self.source_types + self.rec_types
-        return not any(i.fmi3 for i in self.instances) and all(t in native.TYPES for t in moved)
+        return all(isinstance(i.fmu, FMU2Slave) for i in self.instances) and all(t in native.TYPES for t in moved)
 
     @property
     def float_rec(self) -> list[int]:

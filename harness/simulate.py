@@ -44,11 +44,13 @@ def parameters(items: list[str]) -> dict[str, Any]:
 
 
 def scenario_table(fmu: Path, start: float | None, stop: float | None, step: float | None, input_file: str | None,
-                   sets: list[str], interface: str, record: list[str]) -> dict[str, Any]:
+                   sets: list[str], interface: str | None, record: list[str]) -> dict[str, Any]:
     """The raw scenario of the command line (experiment keys left out come from the FMU's DefaultExperiment)."""
     inst = instance_name(fmu)
     exp = {k: v for k, v in (("start_time", start), ("stop_time", stop), ("step", step)) if v is not None}
-    spec: dict[str, Any] = {"path": str(fmu.resolve()), "parameters": parameters(sets), "interface": interface}
+    spec: dict[str, Any] = {"path": str(fmu.resolve()), "parameters": parameters(sets)}
+    if interface is not None:
+        spec["interface"] = interface
     if input_file is not None:
         spec["input_file"] = str(Path(input_file).resolve())
     raw: dict[str, Any] = {"name": "simulate", "experiment": exp, "fmus": {inst: spec}}
@@ -59,7 +61,7 @@ def scenario_table(fmu: Path, start: float | None, stop: float | None, step: flo
 
 def simulate(fmu: str, out: str | None, start: float | None = None, stop: float | None = None,
              step: float | None = None, input_file: str | None = None, sets: list[str] | None = None,
-             interface: str = "cs", record: list[str] | None = None, engine: str = "auto",
+             interface: str | None = None, record: list[str] | None = None, engine: str = "auto",
              progress: bool = False) -> tuple[RunResult, Path]:
     """Run one FMU and write its CSV (default: <FMU name>_out.csv, as fmpy does); returns the run and the path."""
     path = Path(fmu)

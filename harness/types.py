@@ -52,6 +52,11 @@ def compatible(src: str, dst: str) -> bool:
     return s == "Float32" and d == "Float64"
 
 
+# FMI 3.0 types behind an FMI 2.0-style API (a Model Exchange adapter stepping an FMI 3.0 FMU)
+_FMI2 = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", **{t: "Integer" for t in
+                                                                   ("Int8", "UInt8", "Int16", "UInt16")}}
+
+
 def _decoded(fn: Callable) -> Callable:
     return lambda vr: [b.decode("utf-8", errors="replace") if b is not None else "" for b in fn(vr)]
 
@@ -61,7 +66,7 @@ def getter(fmu: Any, type_name: str, fmi3: bool) -> Callable[[list[int]], list[A
     if fmi3:
         return getattr(fmu, "getInt64" if type_name == "Enumeration" else f"get{type_name}")
     fn = {"Real": fmu.getReal, "Integer": fmu.getInteger, "Enumeration": fmu.getInteger,
-          "Boolean": fmu.getBoolean, "String": fmu.getString}[type_name]
+          "Boolean": fmu.getBoolean, "String": fmu.getString}[_FMI2.get(type_name, type_name)]
     return _decoded(fn) if type_name == "String" else fn
 
 
@@ -70,7 +75,7 @@ def setter(fmu: Any, type_name: str, fmi3: bool) -> Callable[[list[int], list[An
     if fmi3:
         return getattr(fmu, "setInt64" if type_name == "Enumeration" else f"set{type_name}")
     return {"Real": fmu.setReal, "Integer": fmu.setInteger, "Enumeration": fmu.setInteger,
-            "Boolean": fmu.setBoolean, "String": fmu.setString}[type_name]
+            "Boolean": fmu.setBoolean, "String": fmu.setString}[_FMI2.get(type_name, type_name)]
 
 
 def dtype(type_name: str) -> Any:

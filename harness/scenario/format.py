@@ -27,7 +27,7 @@ class FmuSpec:
     name: str
     path: Path
     parameters: dict[str, Any] = field(default_factory=dict)
-    interface: str = "cs"                       # "me": through the Model Exchange adapter (harness.fmu)
+    interface: str | None = None                # 'cs' or 'me' (the Model Exchange adapter); None: CS if it has it
 
 
 @dataclass
@@ -186,7 +186,7 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
         if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
             raise ScenarioError(f"{wf}: needs a string 'path' to the .fmu")
         params = _table(spec, "parameters", wf)
-        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params), spec.get("interface", "cs"))
+        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params), spec.get("interface"))
 
     w = f"{where} [experiment]"
     exp = _default_experiment(fmus, _table(raw, "experiment", where), w)
