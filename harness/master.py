@@ -59,13 +59,15 @@ class Wiring:
     conn_names: list[str] = field(default_factory=list)                # 'a.y -> b.u'
     source_types: list[str] = field(default_factory=list)
     rec_types: list[str] = field(default_factory=list)
+    rec_index: list[tuple[int, int] | None] = field(default_factory=list)  # array element (index, size)
 
     @property
     def native_types(self) -> bool:
         """Only FMI 2.0 FMUs moving Real, Integer, Enumeration and Boolean values: what the native loop runs
         (and what a float64 recording holds exactly)."""
         moved = [t for c in self.conn_types for t in c] + self.source_types + self.rec_types
-        return all(isinstance(i.fmu, FMU2Slave) for i in self.instances) and all(t in native.TYPES for t in moved)
+        return (all(isinstance(i.fmu, FMU2Slave) for i in self.instances) and all(t in native.TYPES for t in moved)
+                and not any(self.rec_index))
 
     @property
     def float_rec(self) -> list[int]:
@@ -104,7 +106,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
     names = list(sc.fmus)
     index = {n: i for i, n in enumerate(names)}
 
-    def lookup(qualified: str, what: str, causality: set[str] | None = None) -> tuple[int, Any]:
+    def lookup(qualified: str, what: str, causality: set[str] | None = None, arrays: bool = False) -> tuple[int, Any]:
         inst, var = split_name(qualified, f"{where}: {what}")
         if inst not in index:
             raise ScenarioError(f"{where}: {what} '{qualified}': no FMU instance named '{inst}'")
@@ -113,7 +115,9 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
             raise ScenarioError(f"{where}: {what} '{qualified}' is a {v.causality} variable, "
                                 f"not {' or '.join(sorted(causality))}")
         why = types.unsupported(v)
-        if why is not None:
+        if why is not None and not (arrays and types.array_size(v) is not None):
+            if arrays and getattr(v, "dimensions", None):
+                why = "is an array whose size is set by another variable; only fixed-size arrays are recorded"
             raise ScenarioError(f"{where}: {what} '{qualified}' {why}")
         return index[inst], v
 
@@ -145,15 +149,20 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
         sources.append((df, dv.valueReference, make_source(spec, base, f"{where} [sources] '{dst}'", dv)))
         source_types.append(dv.type)
     if sc.record is None:                                        # default: all outputs and driven inputs
-        record = [f"{n}.{v.name}" for n in names for v in pool.unpacked(sc.fmus[n].path).md.modelVariables
-                  if types.unsupported(v) is None and (v.causality == "output" or f"{n}.{v.name}" in driven)]
+        wanted = [f"{n}.{v.name}" for n in names for v in pool.unpacked(sc.fmus[n].path).md.modelVariables
+                  if (types.unsupported(v) is None or types.array_size(v) is not None)
+                  and (v.causality == "output" or f"{n}.{v.name}" in driven)]
     else:
-        record = list(dict.fromkeys(sc.record))
-    rec, rec_types = [], []
-    for q in record:
-        f, v = lookup(q, "recorded variable")
-        rec.append((f, v.valueReference))
-        rec_types.append(v.type)
+        wanted = list(dict.fromkeys(sc.record))
+    record, rec, rec_types, rec_index = [], [], [], []
+    for q in wanted:                             # a fixed-size array: one column per element, 'name[i]' (1-based)
+        f, v = lookup(q, "recorded variable", arrays=True)
+        size = types.array_size(v)
+        for i in range(size or 1):
+            record.append(f"{q}[{i + 1}]" if size else q)
+            rec.append((f, v.valueReference))
+            rec_types.append(v.type)
+            rec_index.append((i, size) if size else None)
     for n in names:                                              # parameter names and types, before running
         un = pool.unpacked(sc.fmus[n].path)
         for p, value in sc.fmus[n].parameters.items():
@@ -163,7 +172,8 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
     instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface) for n in names]
-    return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types)
+    return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types,
+                  rec_index)
 
 
 def _converter(type_name: str):
@@ -212,8 +222,11 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
                       types.kind(ts) == "float", fn(sf, "Get", ts), fn(df, "Set", td)))
     sources = [(f, w.instances[f].setter(t), [vr], _converter(t), fn(f, "Set", t))
                for (f, vr, _), t in zip(w.sources, w.source_types)]
-    recs = [(f, w.instances[f].getter(t), [vr], types.kind(t) == "float", fn(f, "Get", t))
-            for (f, vr), t in zip(w.rec, w.rec_types)]
+    def element(get, i: int, size: int):                               # one element of an array variable
+        return lambda vr: [get(vr, size)[i]]
+    recs = [(f, w.instances[f].getter(t) if ix is None else element(w.instances[f].getter(t), *ix), [vr],
+             types.kind(t) == "float", fn(f, "Get", t))
+            for (f, vr), t, ix in zip(w.rec, w.rec_types, w.rec_index or [None] * len(w.rec))]
     steps = [(j, fmu, fn(j, "DoStep", ""), w.instances[j].fmi3) for j, fmu in enumerate(fmus)]
 
     def checked(fn, f: int, n: int, call: str, where: str, item: int, *args):

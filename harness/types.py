@@ -31,8 +31,20 @@ def unsupported(var: Any) -> str | None:
     if var.type not in CLASS:
         return f"is {var.type}, which the harness cannot connect, drive or record"
     if getattr(var, "dimensions", None):
-        return "is an array variable; arrays cannot be connected, driven or recorded"
+        return "is an array variable; arrays cannot be connected or driven (recorded, one column per element)"
     return None
+
+
+def array_size(var: Any) -> int | None:
+    """The number of elements of a fixed-size FMI 3.0 array of a supported type (None: a scalar, a variable-size
+    array or an unsupported type)."""
+    dims = getattr(var, "dimensions", None)
+    if not dims or var.type not in CLASS or any(d.start is None for d in dims):
+        return None
+    size = 1
+    for d in dims:
+        size *= int(d.start)
+    return size
 
 
 def compatible(src: str, dst: str) -> bool:

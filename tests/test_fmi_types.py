@@ -268,3 +268,30 @@ def test_integer_and_boolean_systems_run_in_the_native_loop_as_in_the_python_loo
     assert df["stair.count"].dtype == np.int64 and list(df["stair.count"]) == list(n)
     assert list(df["echo.n_out"][1:]) == list(2 * n[1:]) and list(df["echo.b_out"][1:]) == list(1 - n[1:] % 2)
     assert np.allclose(df["echo.r_out"][1:], 3.0 * n[1:])                      # Integer -> Real in C
+
+
+def test_an_fmi3_array_is_recorded_one_column_per_element_and_refused_in_a_connection(fmus, tmp_path):
+    body = f"""
+[experiment]
+stop_time = 0.4
+step = 0.1
+[fmus.stair]
+path = "{fmus['Stair3']}"
+[fmus.echo]
+path = "{fmus['Echo']}"
+[record]
+variables = ["stair.powers", "stair.count"]
+"""
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, body)), "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    ours = pd.read_csv(out / "result.csv")
+    ref = fmpy.simulate_fmu(str(fmus["Stair3"]), stop_time=0.4, output_interval=0.1, output=["powers"])
+    assert list(ours.columns) == ["time", "stair.powers[1]", "stair.powers[2]", "stair.powers[3]", "stair.count"]
+    for i in range(3):
+        assert np.array_equal(ours[f"stair.powers[{i + 1}]"], ref["powers"][:, i])      # count ** (i + 1)
+    bad = body + '[[connections]]\nfrom = "stair.powers"\nto = "echo.r_in"\n'
+    p = cli("check", str(scenario(tmp_path, bad, "bad")))
+    assert p.returncode == 2 and p.stderr.strip().splitlines() == [
+        f"harness: error: {tmp_path / 'bad.toml'}: connection from 'stair.powers' is an array variable; arrays "
+        "cannot be connected or driven (recorded, one column per element)"]
