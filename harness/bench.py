@@ -56,6 +56,50 @@ def _libcosim(sc: scenario.Scenario) -> float | None:
     return run_libcosim(sc, [])[2]
 
 
+def mixed_types() -> list[tuple[str, float, float]]:
+    """us/step of a mixed-type system of two pythonfmu FMUs (tests/data/pyfmus: Stair -> Echo, Integer, Integer ->
+    Real and Boolean connections): compute alone, native loop, Python loop, and with a String connection too
+    (typed Python loop). Empty if pythonfmu (a dev dependency) is missing."""
+    import subprocess
+    import sys
+    import tempfile
+    try:
+        import pythonfmu  # noqa: F401
+    except ImportError:
+        return []
+    with tempfile.TemporaryDirectory() as d:
+        for model in ("Stair", "Echo"):
+            subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f",
+                            str(ROOT / "tests" / "data" / "pyfmus" / f"{model}.py"), "-d", d], check=True,
+                           capture_output=True)
+        conns = [("stair.count", "echo.n_in"), ("stair.count", "echo.r_in"), ("stair.flag", "echo.b_in")]
+
+        def system(strings: bool) -> scenario.Scenario:
+            links = conns + ([("stair.label", "echo.s_in")] if strings else [])
+            text = ('name = "mixed"\n[experiment]\nstop_time = 1.0\nstep = 1e-3\n'
+                    f'[fmus.stair]\npath = "{d}/Stair.fmu"\n[fmus.echo]\npath = "{d}/Echo.fmu"\n'
+                    + "".join(f'[[connections]]\nfrom = "{a}"\nto = "{b}"\n' for a, b in links)
+                    + '[record]\nvariables = ["stair.count", "stair.x", "echo.n_out", "echo.b_out"'
+                    + (', "echo.s_out"' if strings else "") + "]\n")
+            path = Path(d) / f"mixed_{strings}.toml"
+            path.write_text(text)
+            return scenario.load(path)[0]
+        sc, with_strings = system(False), system(True)
+        pool = Pool()
+        try:
+            n = sc.n_steps
+            compute = _best(lambda: _harness(_compute_only(sc), pool, "native")) / n * 1e6
+            nat = _best(lambda: _harness(sc, pool, "native")) / n * 1e6
+            py = _best(lambda: _harness(sc, pool, "python")) / n * 1e6
+            typed = _best(lambda: _harness(with_strings, pool, "python")) / n * 1e6
+        finally:
+            pool.close()
+    return [("mixed types (2 pythonfmu FMUs): compute alone", compute, 1.0),
+            ("mixed types: Integer/Boolean, native loop", nat, nat / compute),
+            ("mixed types: Integer/Boolean, Python loop", py, py / compute),
+            ("mixed types: + a String connection (typed Python loop)", typed, typed / compute)]
+
+
 def sweep_scaling() -> list[tuple[str, float, float]]:
     """Runs per second of scenarios/robustness.toml (200 runs) with 1 and 2 local workers."""
     import tempfile
@@ -106,6 +150,7 @@ def main() -> None:
         p_fmpy = _best(lambda: _fmpy_simulate(2.0, 1e-4), 1) / plant.n_steps * 1e6
         rows += [("plant alone: compute", p_compute, 1.0), ("plant alone: harness", p_harness, p_harness / p_compute),
                  ("plant alone: fmpy simulate_fmu", p_fmpy, p_fmpy / p_compute)]
+        rows += mixed_types()
     finally:
         pool.close()
     print(f"{'measurement':<74} {'us/step':>10} {'x compute':>10}")
