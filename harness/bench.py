@@ -80,6 +80,22 @@ def sweep_scaling() -> list[tuple[str, float, float]]:
             ("local cluster start-up: s", startup, 1.0)]
 
 
+def child_costs() -> tuple[float, float]:
+    """Seconds to start a runner child and answer its first job, and of one further job round trip."""
+    from .isolation.runner import Runner
+    starts, trips = [], []
+    for _ in range(REPEAT):
+        with Runner() as child:
+            t0 = time.perf_counter()
+            child.call("os:getpid")
+            t1 = time.perf_counter()
+            for _ in range(100):
+                child.call("os:getpid")
+            starts.append(t1 - t0)
+            trips.append((time.perf_counter() - t1) / 100)
+    return min(starts), min(trips)
+
+
 def main() -> None:
     """Print the benchmark table."""
     sc = scenario.load(PAPER)[0]
@@ -97,6 +113,12 @@ def main() -> None:
                  (f"paper_step: harness, {engine} loop (sources, 2 connections, recording)", harness,
                   harness / compute),
                  ("paper_step: harness, Python reference loop", python, python / compute)]
+        isolated = copy.deepcopy(short)
+        for spec in isolated.fmus.values():
+            spec.isolation = "process"
+        remote = _best(lambda: _harness(isolated, pool, "python"), 1) / short.n_steps * 1e6
+        rows.append(("paper_step: every FMU in a process of its own (--isolate, Python loop)", remote,
+                     remote / compute))
         lc = _libcosim(sc)
         if lc is not None:
             rows.append(("paper_step: libcosim (libcosimpy)", lc / n * 1e6, lc / n * 1e6 / compute))
@@ -113,6 +135,10 @@ def main() -> None:
         print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
     print(f"\nharness overhead over compute, paper_step: {harness - compute:.3f} us/step "
           f"(target <= 1.5 us for two FMUs; ratio {harness / compute:.2f}, target <= 1.2)")
+    start, job = child_costs()
+    print(f"\n{'run in a child process (crash isolation of harness run, sweeps, tune)':<74} {'s':>10}")
+    print(f"{'start-up of a child (once per harness run, once per sweep worker)':<74} {start:10.4f}")
+    print(f"{'one job round trip (per sweep run, beyond the run itself)':<74} {job:10.6f}")
     print(f"\n{'sweep':<74} {'value':>10} {'ratio':>10}")
     for name, value, ratio in sweep_scaling():
         print(f"{name:<74} {value:10.4f} {ratio:10.2f}")

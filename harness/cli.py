@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from . import __version__
 from .errors import HarnessError, ScenarioError
+from .isolation.runner import CRASH_EXIT_STATUS, HANG_GRACE, Crashed, Hung
 from .files import staged_dir
 from .fmu import Pool, read_description
 from .master import RunResult, resolve, run
@@ -59,17 +61,26 @@ def _run_dir(out: Path, name: str) -> Path:
     return d
 
 
-def _run_all(scs: list[Scenario], engine: str, quiet: bool) -> list[tuple[RunResult, dict]]:
-    """Run every scenario (nothing is written if one fails) and compute its metrics."""
-    pool = Pool()
-    try:
-        results = []
+def _run_all(scs: list[Scenario], a: argparse.Namespace) -> list[tuple[RunResult, dict]]:
+    """Run every scenario (nothing is written if one fails) and compute its metrics: in a child process
+    (harness.isolation), so that a crash or a hang inside an FMU ends in one line naming it; --in-process
+    runs them here."""
+    if a.isolate:
         for sc in scs:
-            r = run(sc, pool, engine=engine, progress=not quiet)
-            results.append((r, compute_metrics(r)))
-    finally:
-        pool.close()
-    return results
+            for spec in sc.fmus.values():
+                spec.isolation = "process"
+    if a.in_process:
+        pool = Pool()
+        try:
+            return [(r, compute_metrics(r)) for r in
+                    (run(sc, pool, engine=a.engine, progress=not a.quiet,
+                         deadline=None if a.timeout is None else time.monotonic() + a.timeout) for sc in scs)]
+        finally:
+            pool.close()
+    from .isolation.runner import Runner
+    with Runner() as child:
+        return [child.call("harness.isolation.jobs:run_scenario", sc, a.engine, not a.quiet, a.timeout,
+                           timeout=None if a.timeout is None else a.timeout + HANG_GRACE) for sc in scs]
 
 
 def _write_all(out: Path, results: list[tuple[RunResult, dict]], plots: bool, subdirs: bool) -> str:
@@ -93,7 +104,7 @@ def _write_all(out: Path, results: list[tuple[RunResult, dict]], plots: bool, su
 def _run_into(out: str, scs: list[Scenario], a: argparse.Namespace, subdirs: bool) -> None:
     """Run, then write into a staged folder renamed to `out` when complete (locked against a second run)."""
     with staged_dir(Path(out), force=a.force) as tmp:
-        results = _run_all(scs, a.engine, a.quiet)
+        results = _run_all(scs, a)
         md = _write_all(tmp, results, not a.no_plots, subdirs)
     print(md, end="")
 
@@ -227,6 +238,17 @@ def _count(minimum: int):
     return parse
 
 
+def _seconds(text: str) -> float:
+    """--timeout: a number of seconds > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0, not {text!r}")
+    return value
+
+
 def _byte_count(text: str) -> int:
     """--max-record-bytes: an integer number of bytes (1e9 and 2_000_000_000 are accepted)."""
     try:
@@ -257,6 +279,13 @@ def _parser() -> _Parser:
                              "same as --set experiment.max_record_bytes=N)")
     common.add_argument("--quiet", action="store_true", help="no progress display")
     common.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    common.add_argument("--timeout", type=_seconds, metavar="S",
+                        help="wall-clock limit of each run in seconds; a call that never returns is ended too")
+    common.add_argument("--isolate", action="store_true",
+                        help="every FMU instance in a process of its own (as isolation = \"process\")")
+    common.add_argument("--in-process", action="store_true",
+                        help="run in the harness process itself, not in a child (a crash inside an FMU then "
+                             "ends the harness)")
     r = sub.add_parser("run", parents=[common], help="run a scenario (all its variants)")
     r.add_argument("scenario", help="scenario file (.toml)")
     r.set_defaults(fn=cmd_run)
@@ -330,6 +359,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         a = _parser().parse_args(argv)
         a.fn(a)
+    except (Crashed, Hung) as e:                               # inside an FMU: exit status 3
+        print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return CRASH_EXIT_STATUS
     except HarnessError as e:
         print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2

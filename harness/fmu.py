@@ -14,6 +14,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
 
 from . import archives
 from .errors import FmuError, ScenarioError
+from .isolation import record
 
 
 def read_description(path: Path) -> Any:
@@ -68,14 +69,21 @@ class Unpacked:
 class Instance:
     """One instance of an FMU (Co-Simulation, or Model Exchange for tests), with its log in `log`."""
 
+    isolated = False                                       # True: the FMU runs in a process of its own
+
     def __init__(self, unpacked: Unpacked, name: str, kind: str = "CS", logging_on: bool = False):
         self.unpacked, self.name, self.md = unpacked, name, unpacked.md
-        identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
-        cls = FMU2Slave if kind == "CS" else FMU2Model
-        self.fmu = cls(guid=self.md.guid, unzipDirectory=unpacked.dir, modelIdentifier=identifier,
-                       instanceName=name)
         self.log: list[tuple[int, str]] = []
         self.categories: list[str] = []                    # log category of each entry of self.log
+        identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
+        self.fmu = self._open(identifier, kind, logging_on)
+        self.used = False
+
+    def _open(self, identifier: str, kind: str, logging_on: bool) -> Any:
+        """The fmpy instance, instantiated with this object's logger."""
+        cls = FMU2Slave if kind == "CS" else FMU2Model
+        fmu = cls(guid=self.md.guid, unzipDirectory=self.unpacked.dir, modelIdentifier=identifier,
+                  instanceName=self.name)
 
         def logger(_env, _name, status, category, message):
             self.log.append((status, message.decode(errors="replace")))
@@ -89,8 +97,9 @@ class Instance:
         self._cb.logger = fmi2CallbackLoggerTYPE(logger)
         self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
-        self.used = False
+        record.note_call(self.name, "fmi2Instantiate")
+        fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
+        return fmu
 
     @property
     def vars(self) -> dict[str, Any]:
@@ -111,6 +120,7 @@ class Instance:
 
     def call(self, what: str, fn, *args):
         """Run an fmpy call; an FMI error becomes FmuError naming this instance and its log message."""
+        record.note_call(self.name, what)
         try:
             return fn(*args)
         except FMICallException as e:
@@ -149,19 +159,24 @@ class Pool:
 
     def __init__(self) -> None:
         self._unpacked: dict[Path, Unpacked] = {}
-        self._instances: dict[tuple[Path, str], Instance] = {}
+        self._instances: dict[tuple[Path, str, str], Instance] = {}
 
     def unpacked(self, path: Path) -> Unpacked:
         if path not in self._unpacked:
             self._unpacked[path] = Unpacked(path)
         return self._unpacked[path]
 
-    def instance(self, path: Path, name: str) -> Instance:
-        """A fresh-state instance: new, or an earlier one after fmi2Reset."""
-        key = (path, name)
+    def instance(self, path: Path, name: str, isolation: str = "none") -> Instance:
+        """A fresh-state instance: new, or an earlier one after fmi2Reset; isolation 'process': the FMU runs
+        in a process of its own (harness.isolation.remote)."""
+        key = (path, name, isolation)
         inst = self._instances.get(key)
         if inst is None:
-            inst = self._instances[key] = Instance(self.unpacked(path), name)
+            if isolation == "process":
+                from .isolation.remote import RemoteInstance
+                inst = self._instances[key] = RemoteInstance(self.unpacked(path), name)
+            else:
+                inst = self._instances[key] = Instance(self.unpacked(path), name)
         elif inst.used:
             inst.log.clear()
             inst.categories.clear()

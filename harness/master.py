@@ -27,11 +27,13 @@ from . import native
 from fmpy.fmi1 import FMICallException
 
 from .errors import FmuError, RunError, ScenarioError
+from .isolation import record
 from .fmu import Instance, Pool
 from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
 
+CALL_CODES = {name: code for code, name in native.CALLS.items()}   # for the call record of a child process
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
 CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
 FIRST_CHUNK = 16        # steps of the first (timing) chunk when chunks are sized by compute time
@@ -135,7 +137,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                 raise ScenarioError(f"{where} [fmus.{n}.parameters]: {n}.{p} is a {v.causality} variable "
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
-    instances = [pool.instance(sc.fmus[n].path, n) for n in names]
+    instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].isolation) for n in names]
     return Wiring(names, instances, conns, sources, record, rec)
 
 
@@ -171,6 +173,7 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
     jacobi = sc.coupling == "jacobi"
 
     def checked(fn, f: int, n: int, call: str, where: str, item: int, *args):
+        record.note(f, CALL_CODES[call], n)
         try:
             return fn(*args)
         except FMICallException as e:
@@ -291,10 +294,15 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
 
     `deadline` (a time.monotonic() value): checked between chunks (sized to about CHUNK_SECONDS of compute
     each); a run still going then raises Timeout. `progress`: a progress bar on a terminal's stderr."""
+    record.begin_run(list(sc.fmus), [str(s.path) for s in sc.fmus.values()], sc.start_time, sc.step)
     w = resolve(sc, pool)
     check_record_size(sc, len(w.rec))                       # before anything is allocated or initialized
+    isolated = [n for n, i in zip(w.names, w.instances) if i.isolated]
+    if engine == "native" and isolated:
+        raise ScenarioError(f"{sc.name}: the native loop cannot step {', '.join(isolated)} (isolation = "
+                            "\"process\"): use --engine auto or python")
     if engine == "auto":
-        engine = "native" if native.available() else "python"
+        engine = "native" if native.available() and not isolated else "python"
     try:
         _initialize(sc, w)
     except FmuError as e:

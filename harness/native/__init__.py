@@ -13,13 +13,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..isolation import record
+
 if TYPE_CHECKING:
     from ..master import Wiring
     from ..scenario import Scenario
 
 LIBRARY = Path(os.environ.get("HARNESS_NATIVE_LIB",
                               Path(__file__).resolve().parents[2] / "build" / "harness" / "libcosimloop.so"))
-ABI_VERSION = 2
+ABI_VERSION = 3
 _lib = None
 
 # failure kinds and calls of CosimResult (cosim_loop.c)
@@ -38,7 +40,7 @@ class _Loop(C.Structure):
                 ("conn_dst_vr", _UP),
                 ("n_src", C.c_int), ("src_dst", _IP), ("src_vr", _UP), ("src_values", _DP), ("src_rows", C.c_long),
                 ("n_rec", C.c_int), ("rec_fmu", _IP), ("rec_vr", _UP), ("every", C.c_long), ("rec_out", _DP),
-                ("rec_rows", C.c_long)]
+                ("rec_rows", C.c_long), ("current", C.c_void_p)]
 
 
 class _Result(C.Structure):
@@ -84,6 +86,12 @@ def load() -> C.CDLL:
     return _lib
 
 
+def _current_call() -> int | None:
+    """Address of the shared call record in a child process (harness.isolation.record), else NULL."""
+    shared = record.active()
+    return C.addressof(shared.rec) if shared is not None else None
+
+
 def _array(ctype, values) -> C.Array:
     values = list(values)
     return (ctype * max(1, len(values)))(*values)
@@ -120,7 +128,7 @@ class Loop:
         self.s = _Loop(abi_version=ABI_VERSION, struct_size=C.sizeof(_Loop), n_fmus=len(fmus),
                        jacobi=int(sc.coupling == "jacobi"), n_conn=len(w.conns), n_src=len(w.sources),
                        n_rec=len(w.rec), every=sc.record_every, rec_out=rec.ctypes.data_as(_DP),
-                       rec_rows=rec.shape[0], **keep)
+                       rec_rows=rec.shape[0], current=_current_call(), **keep)
 
     def run(self, t0: float, h: float, n_first: int, n_steps: int, src_values: np.ndarray,
             final_row: int) -> Failure | None:
@@ -128,6 +136,8 @@ class Loop:
         src = np.ascontiguousarray(src_values, dtype=np.float64)
         self.s.src_values = src.ctypes.data_as(_DP)
         self.s.src_rows = src.shape[0] if src.ndim == 2 and src.shape[1] > 0 else 0
+        if self.s.current:
+            record.stepping()
         r = self.lib.cosim_run(C.byref(self.s), t0, h, n_first, n_steps, final_row)
         if r.kind == OK:
             return None

@@ -12,7 +12,15 @@
 #include <stddef.h>
 #include "fmi2FunctionTypes.h"
 
-#define COSIM_ABI_VERSION 2
+#define COSIM_ABI_VERSION 3
+
+/* The FMI call in progress, written before every call when `current` is set: a parent process that sees
+ * this one die or hang reads it from shared memory (harness/isolation/record.py, the same layout). */
+typedef struct {
+    int fmu;                          /* index of the FMU */
+    int call;                         /* COSIM_CALL_* */
+    long step;                        /* communication point n */
+} CosimCall;
 
 typedef struct {
     int abi_version;                  /* COSIM_ABI_VERSION of the caller */
@@ -38,6 +46,7 @@ typedef struct {
     long every;                       /* record every k-th communication point */
     double *rec_out;                  /* rec_rows rows of n_rec values, row = n / every */
     long rec_rows;
+    volatile CosimCall *current;      /* NULL: no record */
 } CosimLoop;
 
 /* why cosim_run stopped */
@@ -74,8 +83,14 @@ static CosimResult fail(int kind, int status, int fmu, long n, int call, int ite
     return r;
 }
 
+static void note(const CosimLoop *L, int f, int call, long n)
+{
+    if (L->current) { L->current->fmu = f; L->current->call = call; L->current->step = n; }
+}
+
 #define CALL(expr, f, n, call, item, where)                                                  \
     do {                                                                                     \
+        note(L, (f), (call), (n));                                                           \
         fmi2Status s_ = (expr);                                                              \
         if (s_ > fmi2Warning) return fail(COSIM_STATUS, (int)s_, (f), (n), (call), (item), (where)); \
     } while (0)

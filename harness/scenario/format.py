@@ -18,6 +18,7 @@ from .schema import check_name, schema, validate
 
 COUPLINGS = tuple(schema()["$defs"]["experiment"]["properties"]["coupling"]["enum"])
 ON_DIVERGENCE = tuple(schema()["$defs"]["experiment"]["properties"]["on_divergence"]["enum"])
+ISOLATION = tuple(schema()["$defs"]["isolation"]["enum"])
 MAX_RECORD_BYTES = 2 * 1024 ** 3      # default limit of a run's recording (rows x variables x 8 bytes)
 
 
@@ -27,6 +28,7 @@ class FmuSpec:
     name: str
     path: Path
     parameters: dict[str, Any] = field(default_factory=dict)
+    isolation: str = "none"          # "process": the instance runs in a process of its own (docs/isolation.md)
 
 
 @dataclass
@@ -175,7 +177,10 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
         if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
             raise ScenarioError(f"{wf}: needs a string 'path' to the .fmu")
         params = _table(spec, "parameters", wf)
-        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params))
+        isolation = spec.get("isolation", "none")
+        if isolation not in ISOLATION:
+            raise ScenarioError(f"{wf}: isolation must be one of {', '.join(ISOLATION)}, not {isolation!r}")
+        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params), isolation)
 
     conns = []
     conn_list = raw.get("connections", [])

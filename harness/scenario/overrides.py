@@ -39,3 +39,12 @@ def apply_overrides(raw: dict, overrides: list[str]) -> dict:
                                 f"{', '.join(fmus) or 'none'}; or experiment.KEY)")
         fmus[inst].setdefault("parameters", {})[param] = value
     return out
+
+
+def isolate_all(raw: dict) -> dict:
+    """Copy of a raw scenario table with every FMU instance in a process of its own (`--isolate`)."""
+    out = copy.deepcopy(raw)
+    for spec in out.get("fmus", {}).values():
+        if isinstance(spec, dict):
+            spec["isolation"] = "process"
+    return out

@@ -5,7 +5,8 @@ keeps one Pool, so the FMUs are extracted and instantiated once per worker and r
 (called by the client at the end of a sweep, and at interpreter exit) closes the pool and removes the folder.
 Nothing here holds a handle that crosses processes: a batch carries the scenario table, the FMU bytes and
 (index, parameters) pairs. A run never raises: any exception becomes a `failed` row with a one-line reason,
-a run past its wall-clock limit a `timeout` row.
+a run past its wall-clock limit a `timeout` row. Each run executes in a runner child process of the worker
+(harness.isolation.runner): a crash or a hang inside an FMU costs only that run, never the batch.
 """
 from __future__ import annotations
 
@@ -22,11 +23,13 @@ from .. import master, native
 from ..errors import HarnessError
 from ..files import write_atomic
 from ..fmu import Pool
+from ..isolation.runner import HANG_GRACE, Crashed, Hung, Runner
 from ..results.outputs import compute_metrics
 from ..scenario import build, split_name
 
 _POOL: Pool | None = None
 _DIR: Path | None = None
+_RUNNER: Runner | None = None            # the child process the runs execute in (harness.isolation)
 NATIVE_NAME = "libcosimloop.so"
 
 
@@ -38,8 +41,12 @@ def _pool() -> Pool:
 
 
 def cleanup() -> bool:
-    """Close this worker's pool and remove its sweep-fmus-* folder (the next batch starts them again)."""
-    global _POOL, _DIR
+    """Close this worker's pool and runner child and remove its sweep-fmus-* folder (the next batch starts
+    them again)."""
+    global _POOL, _DIR, _RUNNER
+    if _RUNNER is not None:
+        _RUNNER.close()
+        _RUNNER = None
     if _POOL is not None:
         _POOL.close()
         _POOL = None
@@ -125,12 +132,43 @@ def run_batch(raw: dict, name: str, base_dir: str, files: dict[str, Any], runs: 
         table["fmus"][inst]["path"] = str(_cached_file(fname, blob))
     if files.get("native") and not native.available():
         _use_native(files["native"])
-    rows = []
-    for index, params in runs:
-        rows.append(run_one(table, name, Path(base_dir), index, params, _pool(), timeout))
-        if rows[-1]["status"] in ("failed", "timeout"):
-            _drop_pool()                         # an FMU left in its error state is not reused
-    return rows
+    return [isolated_run(table, name, base_dir, index, params, timeout) for index, params in runs]
+
+
+def run_in_child(table: dict, name: str, base_dir: str, index: int, params: dict[str, Any],
+                 timeout: float) -> dict:
+    """run_one in the runner child (its own pool, kept across runs)."""
+    row = run_one(table, name, Path(base_dir), index, params, _pool(), timeout)
+    if row["status"] in ("failed", "timeout"):
+        _drop_pool()                             # an FMU left in its error state is not reused
+    return row
+
+
+def isolated_run(table: dict, name: str, base_dir: str, index: int, params: dict[str, Any],
+                 timeout: float) -> dict:
+    """One run in this worker's runner child: a crash inside an FMU costs that run only (it is run once
+    more, alone, on a fresh child before its row says `failed`), a call that never returns is killed after
+    `timeout` + HANG_GRACE seconds (a `timeout` row naming the call)."""
+    global _RUNNER
+    start = time.perf_counter()
+    for attempt in (1, 2):
+        if _RUNNER is None:
+            _RUNNER = Runner(env={"HARNESS_NATIVE_LIB": str(native.LIBRARY)} if native.available() else None)
+        try:
+            return _RUNNER.call("harness.sweep.worker:run_in_child", table, name, base_dir, index, params, timeout,
+                                timeout=timeout + HANG_GRACE)
+        except Hung as e:
+            return _row(index, params, "timeout", str(e), start)
+        except Crashed as e:
+            if attempt == 2:
+                return _row(index, params, "failed", f"{e} (twice, the second time alone on a fresh process)",
+                            start)
+    raise AssertionError("unreachable")
+
+
+def _row(index: int, params: dict[str, Any], status: str, reason: str, start: float) -> dict:
+    return {"index": index, "params": params, "status": status, "reason": reason, "metrics": {},
+            "wall_s": time.perf_counter() - start}
 
 
 def _use_native(blob: bytes) -> None:

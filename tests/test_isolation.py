@@ -1,0 +1,141 @@
+"""Crash and hang isolation (issue 20): an FMU that segfaults, aborts or never returns costs exactly its own
+run, with the instance, the FMU file, the call, the signal and the time named; through the command line as
+a user runs it, in sweeps on a local cluster, and per FMU with --isolate.
+
+The faulty FMU is a throw-away model folder (tests/data/faulty_model: a lag that fails once K > 1000 and
+t >= fault_time) built outside the tree with the Makefile's MODEL_ROOTS mechanism."""
+import json
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmuutil import FMU_DIR, ROOT
+from harness_util import PLANT_PID, cli, write
+
+MODEL = ROOT / "tests" / "data" / "faulty_model"
+FAULT_TIME = 0.495            # inside the communication step [0.49, 0.50]: its doStep is the one that fails
+
+
+@pytest.fixture(scope="module")
+def faulty_fmu(tmp_path_factory) -> Path:
+    tmp = tmp_path_factory.mktemp("faulty")
+    shutil.copytree(MODEL, tmp / "models" / "faulty")
+    p = subprocess.run(["make", "-s", f"MODEL_ROOTS={tmp / 'models'}", f"BUILD={tmp / 'build'}", "PLATFORMS=linux64",
+                        "fmus"], cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return tmp / "build" / "fmus" / "FaultyLag.fmu"
+
+
+def scenario(fmu: Path, K: float, fault: int, sweep: str = "") -> str:
+    return f"""
+name = "faulty"
+[experiment]
+stop_time = 1.0
+step = 0.01
+[fmus.lag]
+path = "{fmu}"
+parameters = {{ K = {K}, fault = {fault}, fault_time = {FAULT_TIME} }}
+[sources]
+"lag.u" = {{ type = "constant", value = 1.0 }}
+[record]
+variables = ["lag.y"]
+{sweep}
+"""
+
+
+def one_error_line(p: subprocess.CompletedProcess) -> str:
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in p.stderr, p.stderr
+    return lines[0]
+
+
+# ---- harness run ---------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+@pytest.mark.parametrize("fault, signal", [(1, "SIGSEGV"), (2, "SIGABRT")])
+def test_run_names_the_crashing_fmu_call_and_time(faulty_fmu, tmp_path, engine, fault, signal):
+    path = write(tmp_path, scenario(faulty_fmu, 5000.0, fault))
+    p = cli("run", str(path), "--out", str(tmp_path / "out"), "--engine", engine, "--quiet", cwd=tmp_path)
+    assert p.returncode == 3
+    assert one_error_line(p) == (f"harness: error: lag (FaultyLag.fmu) crashed with {signal} in fmi2DoStep "
+                                 "at t = 0.49 s")
+    assert not (tmp_path / "out").exists()                      # nothing written
+    assert not [f for f in os.listdir(tmp_path) if f.startswith("core")]
+
+
+def test_a_healthy_run_in_the_child_gives_the_lag_response_and_equals_the_in_process_run(faulty_fmu, tmp_path):
+    path = write(tmp_path, scenario(faulty_fmu, 2.0, 1))
+    for where, extra in (("child", []), ("here", ["--in-process"])):
+        p = cli("run", str(path), "--out", str(tmp_path / where), "--quiet", "--no-plots", *extra, cwd=tmp_path)
+        assert p.returncode == 0, p.stderr
+    child = np.genfromtxt(tmp_path / "child" / "result.csv", delimiter=",", names=True)
+    here = np.genfromtxt(tmp_path / "here" / "result.csv", delimiter=",", names=True)
+    assert np.array_equal(child["lagy"], here["lagy"])
+    # the lag's step response y = K u (1 - exp(-t / T)), RK4 with 1 ms sub-steps
+    expected = 2.0 * (1.0 - np.exp(-child["time"] / 0.5))
+    assert np.max(np.abs(child["lagy"] - expected)) < 1e-9
+
+
+def test_a_call_that_never_returns_ends_at_the_timeout_naming_the_call(faulty_fmu, tmp_path):
+    path = write(tmp_path, scenario(faulty_fmu, 5000.0, 3))
+    start = time.monotonic()
+    p = cli("run", str(path), "--out", str(tmp_path / "out"), "--timeout", "1", "--quiet", cwd=tmp_path)
+    took = time.monotonic() - start
+    assert p.returncode == 3
+    assert one_error_line(p) == ("harness: error: timeout: lag (FaultyLag.fmu) did not return from fmi2DoStep at "
+                                 "t = 0.49 s within 6 s")
+    assert took < 60 and not (tmp_path / "out").exists()
+
+
+def test_isolate_names_the_crash_from_the_fmus_own_process(faulty_fmu, tmp_path):
+    path = write(tmp_path, scenario(faulty_fmu, 5000.0, 1))
+    p = cli("run", str(path), "--out", str(tmp_path / "out"), "--isolate", "--in-process", "--quiet", cwd=tmp_path)
+    assert p.returncode == 3
+    assert one_error_line(p) == "harness: error: lag (FaultyLag.fmu) crashed with SIGSEGV in fmi2DoStep at t = 0.49 s"
+
+
+def test_isolated_instances_give_the_in_process_result_bit_for_bit(tmp_path):
+    """plant + PID closed loop, every FMU in its own process, against the native loop in-process."""
+    path = write(tmp_path, PLANT_PID.replace("stop_time = 40.0", "stop_time = 2.0"))
+    for where, extra in (("isolated", ["--isolate"]), ("native", ["--engine", "native", "--in-process"])):
+        p = cli("run", str(path), "--out", str(tmp_path / where), "--quiet", "--no-plots", *extra, cwd=tmp_path)
+        assert p.returncode == 0, p.stderr
+    assert (tmp_path / "isolated" / "result.csv").read_bytes() == (tmp_path / "native" / "result.csv").read_bytes()
+
+
+def test_isolation_in_the_scenario_is_checked(tmp_path):
+    path = write(tmp_path, PLANT_PID.replace('[fmus.controller]\n', '[fmus.controller]\nisolation = "thread"\n'))
+    p = cli("check", str(path), cwd=tmp_path)
+    assert p.returncode == 2 and "isolation" in p.stderr and "thread" in p.stderr
+
+
+# ---- sweeps --------------------------------------------------------------------------------------------------
+
+SWEEP = """
+[sweep]
+run_timeout = 2.0
+[sweep.grid]
+"lag.K" = [1.0, 5000.0]
+"lag.fault" = [1, 2, 3, 0]
+"""
+
+
+@pytest.mark.dask
+@pytest.mark.slow
+def test_a_sweep_loses_exactly_the_crashing_and_hanging_runs(faulty_fmu, tmp_path):
+    path = write(tmp_path, scenario(faulty_fmu, 1.0, 1, SWEEP))
+    p = cli("sweep", str(path), "--out", str(tmp_path / "sw"), "--workers", "1", "--quiet", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    rows = {r["index"]: r for r in map(json.loads, (tmp_path / "sw" / "runs.jsonl").read_text().splitlines())}
+    assert len(rows) == 8
+    status = {i: rows[i]["status"] for i in rows}
+    # runs 0-3: K = 1 (healthy for every fault kind); 4-7: K = 5000 with NULL write, abort, hang, no fault
+    assert status == {0: "ok", 1: "ok", 2: "ok", 3: "ok", 4: "failed", 5: "failed", 6: "timeout", 7: "ok"}
+    assert "lag (FaultyLag.fmu) crashed with SIGSEGV in fmi2DoStep at t = 0.49 s" in rows[4]["reason"]
+    assert "crashed with SIGABRT in fmi2DoStep" in rows[5]["reason"]
+    assert "did not return from fmi2DoStep at t = 0.49 s" in rows[6]["reason"]
