@@ -139,3 +139,37 @@ def test_a_sweep_loses_exactly_the_crashing_and_hanging_runs(faulty_fmu, tmp_pat
     assert "lag (FaultyLag.fmu) crashed with SIGSEGV in fmi2DoStep at t = 0.49 s" in rows[4]["reason"]
     assert "crashed with SIGABRT in fmi2DoStep" in rows[5]["reason"]
     assert "did not return from fmi2DoStep at t = 0.49 s" in rows[6]["reason"]
+
+
+@pytest.mark.dask
+@pytest.mark.slow
+def test_a_sweep_on_a_separately_started_cluster_loses_only_the_bad_runs(faulty_fmu, tmp_path):
+    from test_cluster import Cluster, run_cli
+    cluster = Cluster(tmp_path)
+    try:
+        worker = cluster.add_worker()
+        path = write(tmp_path, scenario(faulty_fmu, 1.0, 1, SWEEP))
+        p = run_cli(path, tmp_path / "sw", cluster.address)
+        stdout, stderr = p.communicate(timeout=300)
+        assert p.returncode == 0, stderr
+        assert worker.poll() is None                            # the worker process survived every fault
+    finally:
+        cluster.close()
+    rows = {r["index"]: r for r in map(json.loads, (tmp_path / "sw" / "runs.jsonl").read_text().splitlines())}
+    assert [rows[i]["status"] for i in range(8)] == ["ok"] * 4 + ["failed", "failed", "timeout", "ok"]
+    assert "8/8 runs: 5 ok, 2 failed, 0 diverged, 1 timed out" in stdout
+
+
+@pytest.mark.dask
+@pytest.mark.slow
+def test_the_tuner_survives_a_crashing_candidate(faulty_fmu, tmp_path):
+    """Candidates K in [1, 5000]: those above 1000 crash; the tuning ends and picks a healthy K."""
+    path = write(tmp_path, scenario(faulty_fmu, 1.0, 1) + '[metrics]\noutput = "lag.y"\n')
+    p = cli("tune", str(path), "--out", str(tmp_path / "tune"), "--gain", "lag.K=1:5000", "--box", "lag.T=0.45:0.55",
+            "--interior", "0", "--noise-seeds", "1", "--seed-param", "lag.fault_time", "--maxiter", "1",
+            "--popsize", "4", "--quiet", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    best = json.loads((tmp_path / "tune" / "result.json").read_text())
+    assert best["gains"]["lag.K"] <= 1000 and best["cost"] < 1e6          # a healthy candidate won
+    journal = (tmp_path / "tune" / "evaluations.jsonl").read_text()
+    assert "crashed with SIGSEGV in fmi2DoStep" in journal                  # and crashing ones were scored

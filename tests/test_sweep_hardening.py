@@ -48,6 +48,8 @@ def test_a_run_diverging_at_its_first_point_is_a_row_and_the_sweep_goes_on(tmp_p
 
 def test_any_exception_of_a_run_is_a_failed_row_with_one_line(tmp_path, monkeypatch):
     table, sweep, fmus, _ = prepare(write(tmp_path, GRID), [])
+    # the run in this process (not the worker's child), so that the patches below reach it
+    monkeypatch.setattr(worker, "isolated_run", worker.run_in_child)
 
     def broken(r):
         raise RuntimeError("a bug\nwith a second line")

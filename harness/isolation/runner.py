@@ -28,6 +28,8 @@ from . import record
 
 CRASH_EXIT_STATUS = 3              # `harness run` after a crash inside an FMU (docs/harness-cli.md)
 HANG_GRACE = 5.0                   # seconds past a run's time limit before a child that did not answer is killed
+START_TIMEOUT = 120.0              # seconds a new child may take to import what it needs
+PRELOAD = ("numpy", "fmpy", "harness.master", "harness.results.outputs")
 _HEADER = struct.Struct("<Q")
 
 
@@ -118,6 +120,14 @@ class Runner:
         os.close(from_child_w)
         self.to_child, self.from_child = to_child_w, from_child_r
         self.jobs = 0
+        try:                              # imports done: a job's time limit starts with the job
+            ok, _ = _receive(self.from_child, time.monotonic() + START_TIMEOUT)
+        except TimeoutError:
+            ok = False
+        if not ok:
+            code = self.proc.poll()
+            self._kill()
+            raise Crashed(f"the harness child process did not start ({record.signal_name(code) if code is not None else f'no answer in {START_TIMEOUT:g} s'})")
 
     def call(self, function: str, *args: Any, timeout: float | None = None, **kwargs: Any) -> Any:
         """function(*args, **kwargs) in the child ('package.module:function'); its return value, or its
@@ -236,6 +246,9 @@ def main() -> None:
         libc.prctl(1, 9)                                  # PR_SET_PDEATHSIG, SIGKILL: never outlive the parent
     record.attach(recfd)
     try:
+        for module in PRELOAD:            # what every job needs, before the parent's clock starts
+            importlib.import_module(module)
+        _send(wfd, "ready")
         _serve(rfd, wfd)
     except KeyboardInterrupt:
         pass

@@ -34,7 +34,8 @@ def score(rows: list[dict], objective: str, limits: dict[str, float], case: str 
     out: dict[str, Any] = {"worst": {}, "feasible": not bad}
     if bad:
         out["cost"] = FAILED
-        out["reason"] = f"run {bad[0]['index']}: {bad[0]['status']}: {bad[0]['reason']}"
+        r = bad[0]
+        out["reason"] = f"box point {r.get('point', {})}, seed {r.get('seed')}: {r['status']}: {r['reason']}"
         return out
     obj, _ = worst(rows if case == "worst" else nominal(rows), objective)
     out["objective"] = obj
