@@ -14,6 +14,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
 
 from . import archives, types
 from .errors import FmuError, ScenarioError
+from .isolation import record
 
 FMI2_DISCARD = 2
 FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3          # fmi2StatusKind
@@ -74,19 +75,25 @@ class Instance:
 
     fmi3 = False                 # an FMI 3.0 FMU (fmpy's FMU3Slave); else its `fmu` has fmpy's FMI 2.0 API
 
+    isolated = False                                       # True: the FMU runs in a process of its own
+
     def __init__(self, unpacked: Unpacked, name: str, kind: str = "CS", logging_on: bool = False):
         self.unpacked, self.name, self.md = unpacked, name, unpacked.md
         self.fmi3 = unpacked.fmi3
-        identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
         self.log: list[tuple[int, str]] = []
         self.categories: list[str] = []                    # log category of each entry of self.log
         self.used = False
+        identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
+        self.fmu = self._open(identifier, kind, logging_on)
+
+    def _open(self, identifier: str, kind: str, logging_on: bool) -> Any:
+        """The fmpy instance, instantiated with this object's logger."""
+        record.note_call(self.name, f"fmi{3 if self.fmi3 else 2}Instantiate")
         if self.fmi3:
-            self._init_fmi3(identifier, name, logging_on)
-            return
+            return self._open_fmi3(identifier, logging_on)
         cls = FMU2Slave if kind == "CS" else FMU2Model
-        self.fmu = cls(guid=self.md.guid, unzipDirectory=unpacked.dir, modelIdentifier=identifier,
-                       instanceName=name)
+        fmu = cls(guid=self.md.guid, unzipDirectory=self.unpacked.dir, modelIdentifier=identifier,
+                  instanceName=self.name)
 
         def logger(_env, _name, status, category, message):
             self.log.append((status, message.decode(errors="replace")))
@@ -100,17 +107,19 @@ class Instance:
         self._cb.logger = fmi2CallbackLoggerTYPE(logger)
         self._cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
+        fmu.instantiate(callbacks=self._cb, loggingOn=logging_on)
+        return fmu
 
-    def _init_fmi3(self, identifier: str, name: str, logging_on: bool) -> None:
+    def _open_fmi3(self, identifier: str, logging_on: bool) -> Any:
         from fmpy.fmi3 import FMU3Slave
 
         def logger(_env, status, category, message):
             self.log.append((status, (message or b"").decode(errors="replace")))
             self.categories.append(category.decode(errors="replace") if category else "")
-        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unpacked.dir, modelIdentifier=identifier,
-                             instanceName=name)
-        self.fmu.instantiate(loggingOn=logging_on, logMessage=logger)
+        fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unpacked.dir, modelIdentifier=identifier,
+                        instanceName=self.name)
+        fmu.instantiate(loggingOn=logging_on, logMessage=logger)
+        return fmu
 
     # the calls that differ between FMI 2.0 and 3.0
     def setup(self, start: float, stop: float) -> None:
@@ -171,6 +180,7 @@ class Instance:
 
     def call(self, what: str, fn, *args):
         """Run an fmpy call; an FMI error becomes FmuError naming this instance and its log message."""
+        record.note_call(self.name, what)
         try:
             return fn(*args)
         except FMICallException as e:
@@ -236,23 +246,31 @@ class Pool:
 
     def __init__(self) -> None:
         self._unpacked: dict[Path, Unpacked] = {}
-        self._instances: dict[tuple[Path, str, str], Instance] = {}
+        self._instances: dict[tuple[Path, str, str, str], Instance] = {}
 
     def unpacked(self, path: Path) -> Unpacked:
         if path not in self._unpacked:
             self._unpacked[path] = Unpacked(path)
         return self._unpacked[path]
 
-    def instance(self, path: Path, name: str, interface: str | None = None) -> Instance:
+    def instance(self, path: Path, name: str, interface: str | None = None, isolation: str = "none") -> Instance:
         """A fresh-state instance: new, or an earlier one after fmi2Reset; interface 'me' through the Model
-        Exchange adapter (check_interface; None: CS if the FMU has it)."""
+        Exchange adapter (check_interface; None: CS if the FMU has it); isolation 'process': a Co-Simulation
+        instance in a process of its own (harness.isolation.remote)."""
         un = self.unpacked(path)
         interface = interface_of(un, interface)
-        key = (path, name, interface)
+        key = (path, name, interface, isolation)
         inst = self._instances.get(key)
         if inst is None:
             check_interface(un, interface, str(path))
-            make = Instance if interface == "cs" else _me_adapter(un, str(path))
+            if isolation == "process":
+                if interface != "cs":
+                    raise ScenarioError(f"{path}: isolation = \"process\" takes a Co-Simulation instance "
+                                        "(interface = \"cs\"), not Model Exchange")
+                from .isolation.remote import RemoteInstance
+                make = RemoteInstance
+            else:
+                make = Instance if interface == "cs" else _me_adapter(un, str(path))
             inst = self._instances[key] = make(un, name)
         elif inst.used:
             inst.log.clear()

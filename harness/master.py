@@ -36,6 +36,7 @@ from fmpy.fmi2 import FMU2Slave
 from . import types
 from .errors import FmuError, RunError, ScenarioError
 from .fmu import FMI2_DISCARD, Instance, Pool, check_interface
+from .isolation import record as call_record
 from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
@@ -171,7 +172,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                 raise ScenarioError(f"{where} [fmus.{n}.parameters]: {n}.{p} is a {v.causality} variable "
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
-    instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface) for n in names]
+    instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface, sc.fmus[n].isolation) for n in names]
     return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types,
                   rec_index)
 
@@ -230,6 +231,7 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
     steps = [(j, fmu, fn(j, "DoStep", ""), w.instances[j].fmi3) for j, fmu in enumerate(fmus)]
 
     def checked(fn, f: int, n: int, call: str, where: str, item: int, *args):
+        call_record.note_step_call(f, call, n)
         try:
             return fn(*args)
         except FMICallException as e:
@@ -388,10 +390,15 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
 
     `deadline` (a time.monotonic() value): checked between chunks (sized to about CHUNK_SECONDS of compute
     each); a run still going then raises Timeout. `progress`: a progress bar on a terminal's stderr."""
+    call_record.begin_run(list(sc.fmus), [str(s.path) for s in sc.fmus.values()], sc.start_time, sc.step)
     w = resolve(sc, pool)
     check_record_size(sc, len(w.rec))                       # before anything is allocated or initialized
+    isolated = [n for n, i in zip(w.names, w.instances) if i.isolated]
+    if engine == "native" and isolated:
+        raise ScenarioError(f"{sc.name}: the native loop cannot step {', '.join(isolated)} (isolation = "
+                            "\"process\"): use --engine auto or python")
     if engine == "auto":
-        engine = "native" if native.available() else "python"
+        engine = "native" if native.available() and not isolated else "python"
     try:
         _initialize(sc, w)
     except FmuError as e:
