@@ -67,7 +67,8 @@ class Wiring:
         """Only FMI 2.0 FMUs moving Real, Integer, Enumeration and Boolean values: what the native loop runs
         (and what a float64 recording holds exactly)."""
         moved = [t for c in self.conn_types for t in c] + self.source_types + self.rec_types
-        return (all(isinstance(i.fmu, FMU2Slave) for i in self.instances) and all(t in native.TYPES for t in moved)
+        fmi2_cs = all(isinstance(i.fmu, FMU2Slave) or (i.isolated and not i.fmi3) for i in self.instances)
+        return (fmi2_cs and all(t in native.TYPES for t in moved)
                 and not any(self.rec_index))
 
     @property

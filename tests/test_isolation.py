@@ -173,3 +173,25 @@ def test_the_tuner_survives_a_crashing_candidate(faulty_fmu, tmp_path):
     assert best["gains"]["lag.K"] <= 1000 and best["cost"] < 1e6          # a healthy candidate won
     journal = (tmp_path / "tune" / "evaluations.jsonl").read_text()
     assert "crashed with SIGSEGV in fmi2DoStep" in journal                  # and crashing ones were scored
+
+
+@pytest.fixture(scope="module")
+def pyfmus(tmp_path_factory):
+    from pyfmus import build_all
+    return build_all(tmp_path_factory.mktemp("pyfmus"))
+
+
+@pytest.mark.parametrize("stair", ["Stair", "Stair3"])
+def test_isolated_fmus_we_did_not_write_give_the_in_process_result(pyfmus, tmp_path, stair):
+    """pythonfmu (FMI 2.0) and pythonfmu3 (FMI 3.0) FMUs with every type and an FMU-requested stop, each in a
+    process of its own: the same result.csv and the same stop as in-process."""
+    from pyfmus import scenario as pyscenario
+    from test_fmi_types import _typed
+    path = pyscenario(tmp_path, _typed(pyfmus, stair=stair))
+    for where, extra in (("isolated", ["--isolate"]), ("here", ["--in-process"])):
+        p = cli("run", str(path), "--out", str(tmp_path / where), "--quiet", "--no-plots", *extra, cwd=tmp_path)
+        assert p.returncode == 0, p.stderr
+    assert (tmp_path / "isolated" / "result.csv").read_bytes() == (tmp_path / "here" / "result.csv").read_bytes()
+    stopped = json.loads((tmp_path / "isolated" / "metrics.json").read_text())["stopped"]
+    assert stopped == json.loads((tmp_path / "here" / "metrics.json").read_text())["stopped"]
+    assert stopped.startswith("stopped by stair at t = ")
