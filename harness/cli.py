@@ -109,8 +109,8 @@ def cmd_compare(a: argparse.Namespace) -> None:
     _run_into(a.out, _scenarios(a.scenarios, _overrides(a)), a, subdirs=True)
 
 
-def _check_one(path: str, overrides: list[str]) -> int:
-    """Validate one scenario file completely (no run); returns its number of runs."""
+def _check_one(path: str, overrides: list[str]) -> tuple[int, list[str]]:
+    """Validate one scenario file completely (no run); returns its number of runs and its algebraic loops."""
     from .limits import check_record_size
     raw = load_raw(Path(path))
     scs = load(path, overrides)
@@ -118,13 +118,15 @@ def _check_one(path: str, overrides: list[str]) -> int:
         from .sweep.definition import parse
         parse(raw["sweep"], path)
     pool = Pool()
+    found: list[str] = []
     try:
         for sc in scs:
             w = resolve(sc, pool)
             check_record_size(sc, len(w.rec))
+            found += [n for n in w.loop_names() if n not in found]
     finally:
         pool.close()
-    return len(scs)
+    return len(scs), found
 
 
 def cmd_check(a: argparse.Namespace) -> None:
@@ -133,14 +135,15 @@ def cmd_check(a: argparse.Namespace) -> None:
     failed = 0
     for f in a.scenarios:
         try:
-            n = _check_one(f, _overrides(a))
+            n, found = _check_one(f, _overrides(a))
         except HarnessError as e:
             if len(a.scenarios) == 1:
                 raise
             print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
             failed += 1
             continue
-        print(f"{f}: ok ({n} run{'s' if n != 1 else ''})")
+        print(f"{f}: ok ({n} run{'s' if n != 1 else ''})"
+              + "".join(f"; algebraic loop {x} (fixed-point iteration)" for x in found))
     if failed:
         raise ScenarioError(f"{failed} of {len(a.scenarios)} scenario files failed the check")
 

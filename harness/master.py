@@ -33,7 +33,7 @@ from . import native
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from . import types
+from . import loops, types
 from .errors import FmuError, RunError, ScenarioError
 from .fmu import FMI2_DISCARD, Instance, Pool, check_interface
 from .limits import check_record_size
@@ -60,6 +60,7 @@ class Wiring:
     source_types: list[str] = field(default_factory=list)
     rec_types: list[str] = field(default_factory=list)
     rec_index: list[tuple[int, int] | None] = field(default_factory=list)  # array element (index, size)
+    loops: list[list[int]] = field(default_factory=list)    # algebraic loops: connection indices (harness.loops)
 
     @property
     def native_types(self) -> bool:
@@ -67,7 +68,12 @@ class Wiring:
         (and what a float64 recording holds exactly)."""
         moved = [t for c in self.conn_types for t in c] + self.source_types + self.rec_types
         return (all(isinstance(i.fmu, FMU2Slave) for i in self.instances) and all(t in native.TYPES for t in moved)
-                and not any(self.rec_index))
+                and not any(self.rec_index) and not self.loops)
+
+    def loop_names(self) -> list[str]:
+        """Each algebraic loop as 'a.y -> b.u -> b.y -> a.u'."""
+        pairs = [tuple(n.split(" -> ")) for n in self.conn_names]
+        return [loops.name(lp, pairs) for lp in self.loops]
 
     @property
     def float_rec(self) -> list[int]:
@@ -172,8 +178,10 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
     instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface) for n in names]
+    found = loops.find([tuple(c.split(" -> ")) for c in conn_names],
+                       {n: pool.unpacked(sc.fmus[n].path).md for n in names})
     return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types,
-                  rec_index)
+                  rec_index, found)
 
 
 def _converter(type_name: str):
@@ -235,18 +243,41 @@ def _python_chunk(sc: Scenario, w: Wiring, n0: int, n_steps: int, src_values: np
         except FMICallException as e:
             raise _Stop(native.Failure(native.STATUS, f, n, call, where, item, int(e.status))) from None
 
-    def copy(k: int, n: int) -> None:
+    def copy(k: int, n: int):
         sf, get, svr, df, put, dvr, is_float, gname, sname = conns[k]
         v = checked(get, sf, n, gname, "connection", k, svr)
         if is_float and not math.isfinite(v[0]):
             raise _Stop(native.Failure(native.NON_FINITE, sf, n, gname, "connection", k))
         checked(put, df, n, sname, "connection", k, dvr, v)
+        return v[0]
+
+    def solve_loops(n: int) -> None:
+        """Fixed-point iteration of each algebraic loop: copy its connections again until no value changes by
+        more than loop_tolerance (relative, absolute near 0)."""
+        for j, lp in enumerate(w.loops):
+            last = {k: copy(k, n) for k in lp}
+            for _ in range(sc.loop_max_iterations):
+                change = 0.0
+                for k in lp:
+                    v = copy(k, n)
+                    if v != last[k]:
+                        change = max(change, abs(float(v) - float(last[k])) / max(1.0, abs(float(v)))
+                                     if types.kind(w.conn_types[k][0]) != "str" else math.inf)
+                    last[k] = v
+                if change <= sc.loop_tolerance:
+                    break
+            else:
+                raise RunError(f"{sc.name}: algebraic loop {w.loop_names()[j]} did not converge at t = "
+                               f"{sc.start_time + n * sc.step:.6g} s: relative change {change:.3g} after "
+                               f"{sc.loop_max_iterations} iterations (loop_tolerance {sc.loop_tolerance:g})")
 
     def sample(n: int, i: int, row: int) -> None:
         for k, (f, put, vr, conv, sname) in enumerate(sources):
             checked(put, f, n, sname, "source", k, vr, [conv(src_values[i, k])])
         for k in range(len(conns)):
             copy(k, n)
+        if w.loops:
+            solve_loops(n)
         if row >= 0:
             for k, (f, get, vr, is_float, gname) in enumerate(recs):
                 value = out[row, k] = checked(get, f, n, gname, "record", k, vr)[0]
@@ -288,7 +319,7 @@ class Diverged(RunError):
 def _check_divergence(sc: Scenario, w: Wiring, rec: np.ndarray, rows: slice, times: np.ndarray) -> None:
     """The recorded float variables of `rows` must be finite and within the divergence bound."""
     if all(t == "Real" for t in w.rec_types):
-        block, names = rec[rows], w.record
+        block, names = rec[rows].astype(np.float64, copy=False), w.record
     else:                                          # typed recording: only its float columns
         cols = w.float_rec
         block, names = rec[rows][:, cols].astype(np.float64), [w.record[k] for k in cols]
@@ -355,7 +386,7 @@ def _requested_stop(sc: Scenario, w: Wiring, failure: native.Failure) -> Stopped
 
 def _columns(w: Wiring, rec: np.ndarray, keep: int | None = None) -> dict[str, np.ndarray]:
     """The recorded columns, each with the NumPy type of its FMI type (harness.types.dtype)."""
-    if all(t == "Real" for t in w.rec_types):
+    if all(t == "Real" for t in w.rec_types) and rec.dtype == np.float64:
         return {q: rec[:keep, k] for k, q in enumerate(w.record)}
     return {q: rec[:keep, k].astype(types.dtype(t)) for k, (q, t) in enumerate(zip(w.record, w.rec_types))}
 
@@ -459,7 +490,8 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
         except FmuError:
             if stopped is None:                    # after a requested stop, fmiTerminate may be refused
                 raise
+    meta: dict[str, Any] = {"algebraic_loops": w.loop_names()} if w.loops else {}
     if stopped is not None:
         return RunResult(sc.name, sc, times[:stopped.keep], _columns(w, rec, stopped.keep), wall, engine,
-                         {"stopped": str(stopped), "stopped_at": stopped.time})
-    return RunResult(sc.name, sc, times, _columns(w, rec), wall, engine)
+                         {**meta, "stopped": str(stopped), "stopped_at": stopped.time})
+    return RunResult(sc.name, sc, times, _columns(w, rec), wall, engine, meta)

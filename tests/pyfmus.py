@@ -1,5 +1,5 @@
 """FMUs this project did not write, for the typed master's tests: built with pythonfmu (FMI 2.0 CS) and
-pythonfmu3 (FMI 3.0 CS) from the classes in tests/data/pyfmus/ (Stair, Echo, Stair3)."""
+pythonfmu3 (FMI 3.0 CS) from the classes in tests/data/pyfmus/ (Stair, Echo, Stair3, Gain)."""
 from __future__ import annotations
 
 import subprocess
@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 SOURCES = Path(__file__).resolve().parent / "data" / "pyfmus"
-BUILDERS = {"Stair": "pythonfmu", "Echo": "pythonfmu", "Stair3": "pythonfmu3"}
+BUILDERS = {"Stair": "pythonfmu", "Echo": "pythonfmu", "Stair3": "pythonfmu3", "Gain": "pythonfmu"}
 
 
 def build_all(out: Path) -> dict[str, Path]:

@@ -44,7 +44,8 @@ def test_experiment_keys_of_the_schema_are_read_by_the_loader(tmp_path):
     """Each [experiment] key the schema allows changes the loaded scenario (none is accepted and ignored)."""
     from harness.scenario import load
     values = {"start_time": 0.5, "stop_time": 2.0, "step": 0.5, "coupling": "gauss-seidel", "record_every": 2,
-              "divergence_bound": 5.0, "on_divergence": "record", "max_record_bytes": 1234}
+              "divergence_bound": 5.0, "on_divergence": "record", "max_record_bytes": 1234, "loop_tolerance": 1e-6,
+              "loop_max_iterations": 7}
     keys = json.loads(SCHEMA_FILE.read_text())["$defs"]["experiment"]["properties"]
     assert set(keys) == set(values)
     base = load(write(tmp_path, SHORT))[0]

@@ -295,3 +295,48 @@ variables = ["stair.powers", "stair.count"]
     assert p.returncode == 2 and p.stderr.strip().splitlines() == [
         f"harness: error: {tmp_path / 'bad.toml'}: connection from 'stair.powers' is an array variable; arrays "
         "cannot be connected or driven (recorded, one column per element)"]
+
+
+LOOP = """
+[experiment]
+stop_time = 0.3
+step = 0.1
+{extra}
+[fmus.a]
+path = "{gain}"
+parameters = {{ a = {ka}, b = 1.0 }}
+[fmus.b]
+path = "{gain}"
+parameters = {{ a = 0.5, b = 2.0 }}
+[[connections]]
+from = "a.y"
+to = "b.u"
+[[connections]]
+from = "b.y"
+to = "a.u"
+"""
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_an_algebraic_loop_is_named_at_check_time_and_converges_to_its_fixed_point(fmus, tmp_path, engine):
+    path = scenario(tmp_path, LOOP.format(gain=fmus["Gain"], ka=0.5, extra=""))
+    p = cli("check", str(path))
+    assert p.returncode == 0 and "algebraic loop a.y -> b.u -> b.y -> a.u" in p.stdout, p.stdout + p.stderr
+    out = tmp_path / "out"
+    p = cli("run", str(path), "--out", str(out), "--quiet", "--engine", engine)
+    assert p.returncode == 0, p.stderr
+    df = pd.read_csv(out / "result.csv")
+    # y_a = 0.5 y_b + 1, y_b = 0.5 y_a + 2: y_a = 8/3, y_b = 10/3 at every point
+    assert np.max(np.abs(df["a.y"] - 8 / 3)) < 1e-9 and np.max(np.abs(df["b.y"] - 10 / 3)) < 1e-9
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["algebraic_loops"] == ["a.y -> b.u -> b.y -> a.u"] and m["run"]["engine"] == "python"
+
+
+def test_an_algebraic_loop_that_does_not_converge_is_one_line(fmus, tmp_path):
+    path = scenario(tmp_path, LOOP.format(gain=fmus["Gain"], ka=2.5, extra="loop_max_iterations = 30"))
+    p = cli("run", str(path), "--out", str(tmp_path / "out"), "--quiet")
+    assert p.returncode == 2 and p.stderr.strip().splitlines() == [
+        "harness: error: s: algebraic loop a.y -> b.u -> b.y -> a.u did not converge at t = 0 s: relative change "
+        + p.stderr.split("relative change ")[1].split(" after")[0]
+        + " after 30 iterations (loop_tolerance 1e-10)"]
+    assert not (tmp_path / "out").exists()

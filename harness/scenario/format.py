@@ -56,6 +56,8 @@ class Scenario:
     on_divergence: str = "error"
     source_file: Path | None = None
     max_record_bytes: int = MAX_RECORD_BYTES
+    loop_tolerance: float = 1e-10                # algebraic loops: fixed-point iteration (harness.loops)
+    loop_max_iterations: int = 100
 
     @property
     def n_steps(self) -> int:
@@ -208,6 +210,10 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     on_div = exp.get("on_divergence", "error")
     if on_div not in ON_DIVERGENCE:
         raise ScenarioError(f"{w}: on_divergence must be one of {', '.join(ON_DIVERGENCE)}, not {on_div!r}")
+    loop_tol = _number(exp, "loop_tolerance", w, 1e-10, positive=True)
+    loop_max = exp.get("loop_max_iterations", 100)
+    if isinstance(loop_max, bool) or not isinstance(loop_max, int) or loop_max < 1:
+        raise ScenarioError(f"{w}: loop_max_iterations must be an integer >= 1, not {loop_max!r}")
     limit = exp.get("max_record_bytes", MAX_RECORD_BYTES)
     if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
         raise ScenarioError(f"{w}: max_record_bytes must be an integer >= 1, not {limit!r}")
@@ -236,4 +242,5 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     return Scenario(name=name, description=str(raw.get("description", "")), fmus=fmus, connections=conns,
                     sources=sources, start_time=start, stop_time=stop, step=step, coupling=coupling,
                     record_every=every, record=rec, metrics=dict(metrics), divergence_bound=bound,
-                    on_divergence=on_div, max_record_bytes=limit)
+                    on_divergence=on_div, max_record_bytes=limit, loop_tolerance=loop_tol,
+                    loop_max_iterations=loop_max)
