@@ -181,7 +181,8 @@ def cmd_container(a: argparse.Namespace) -> None:
     """harness container: the scenario's closed loop as one FMU."""
     from .export.container import build
     sc = _one(a, "a container")
-    print(build(sc, Path(a.out), a.name or sc.name))
+    path, left_out = build(sc, Path(a.out), a.name or sc.name)
+    print(path if not left_out else f"{path} (not outputs of any FMU, left out: {', '.join(left_out)})")
 
 
 def cmd_sweep(a: argparse.Namespace) -> None:
@@ -307,7 +308,7 @@ def _parser() -> _Parser:
                    help="an unconnected output to expose as a connector, repeatable")
     s.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     s.set_defaults(fn=cmd_ssp)
-    b = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmpy container)")
+    b = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmu-manipulation-toolbox container)")
     b.add_argument("scenario", help="scenario file (.toml) without variants")
     b.add_argument("--out", required=True, help="the .fmu file to write")
     b.add_argument("--name", help="model name (default: the scenario name)")

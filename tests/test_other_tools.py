@@ -110,22 +110,32 @@ def test_source_fmu_rebuilds_from_sources_alone(tmp_path, model):
         np.testing.assert_array_equal(a[name], b[name])
 
 
-def test_closed_loop_as_one_container_fmu_equals_the_jacobi_run(tmp_path, pool):
-    """fmpy's container FMU (stretch goal): valid, and the same trajectory as the harness's Jacobi order."""
+@pytest.mark.parametrize("toml", ["closed_loop_container", "paper_step"])
+def test_closed_loop_as_one_container_fmu_equals_the_harness_run(tmp_path, pool, toml):
+    """The container FMU (fmu-manipulation-toolbox): valid, unique names, and the same trajectory as the harness
+    in the scenario's order (closed_loop_container: Jacobi; paper_step: Gauss-Seidel with the Integer
+    disturbance profile, and recorded locals of the controller)."""
+    from fmpy import read_model_description
     from fmpy.validation import validate_fmu
     from harness.export import container
-    sc = scenario.load(ROOT / "scenarios" / "closed_loop_container.toml")[0]
+    sc = scenario.load(ROOT / "scenarios" / f"{toml}.toml")[0]
     sc.stop_time, sc.record_every = 1.0, 1
-    fmu = container.build(sc, tmp_path / "Loop.fmu", "Loop")
-    assert validate_fmu(str(fmu)) == []
-    r = simulate_fmu(str(fmu), stop_time=1.0, step_size=sc.step, output_interval=sc.step, output=["plant.y"])
-    y = master.run(sc, pool).columns["plant.y"]
+    fmu, left_out = container.build(sc, tmp_path / "Loop.fmu", "Loop")
+    assert validate_fmu(str(fmu)) == []                         # names unique, structure complete
+    names = [v.name for v in read_model_description(str(fmu)).modelVariables]
+    assert len(names) == len(set(names))
+    recorded = [q for q in master.resolve(sc, pool).record if q not in left_out]
+    assert left_out == (["controller.yd"] if toml == "paper_step" else [])      # an input is no output
+    r = simulate_fmu(str(fmu), stop_time=1.0, step_size=sc.step, output_interval=sc.step, output=recorded)
+    h = master.run(sc, pool)
     k = np.round(r["time"] / sc.step).astype(int)
-    np.testing.assert_array_equal(r["plant.y"], y[k])
+    for q in recorded:
+        np.testing.assert_array_equal(r[q], h.columns[q][k], err_msg=q)
 
 
-def test_container_refuses_integer_parameters(tmp_path):
+def test_container_applies_the_checks_of_run(tmp_path):
     from harness.export import container
     sc = paper()
-    with pytest.raises(ScenarioError, match="disturbance is Integer"):
+    sc.connections[0].dst = "plant.u"                           # plant.u is driven twice now
+    with pytest.raises(ScenarioError, match="is driven twice"):
         container.build(sc, tmp_path / "x.fmu", "x")

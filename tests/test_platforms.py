@@ -266,9 +266,10 @@ def test_container_declares_only_platforms_all_its_parts_carry(tmp_path, strip):
                 if not item.filename.startswith(f"binaries/{strip}/"):
                     zout.writestr(item, zin.read(item))
         sc.fmus["plant"].path = plant
-    own, comps = container_platforms(container.build(sc, tmp_path / "Loop.fmu", "Loop"))
-    expected = {"linux64", "win64", "darwin64"} - {strip}           # fmpy ships these three container binaries
-    assert own == expected
-    assert set(comps) == {"GlueDosingPlant", "HgoSmcDsc"}
+    own, comps = container_platforms(container.build(sc, tmp_path / "Loop.fmu", "Loop")[0])
+    carried = set.intersection(*(container.platforms(spec.path) for spec in sc.fmus.values()))
+    expected = {"linux64", "win64", "darwin64"} & carried     # the toolbox ships these container binaries
+    assert own == expected and (strip is None or strip not in own)
+    assert len(comps) == 2
     for folder, carried in comps.items():
         assert own <= carried, folder

@@ -1,46 +1,37 @@
-"""The closed loop of a scenario as one FMU, with fmpy's container FMU (fmpy.container_fmu).
+"""The closed loop of a scenario as one FMU, with fmu-manipulation-toolbox's FMU container (FMUContainer).
 
-The container steps its components one after the other with the scenario's step and copies every
-connection after the step, like the harness's Jacobi order (tested: identical trajectories). Constant
-sources become container inputs (start = the constant), Real parameters container parameters, recorded
-variables container outputs. Three workarounds for fmpy 0.3.32, documented in README.md:
-- its FMI 2 writer gives connections the type 'Real', which its binary rejects: connectors typed Float64;
-- its binary numbers FMI 2 variables from 1 (FMI 3 reserves 0 for time): an independent 'time' first;
-- it reads Integer and Boolean variables of FMI 2 components with fmi2GetReal: such parameters are refused.
-fmpy ships its container binary for linux64, win64 and darwin64; the archive keeps only those platforms that
-every component carries too (ours carry all three), so it never declares a platform it cannot run on.
+The container embeds the scenario's FMUs (FMI 2.0 or 3.0, every type) and steps them with the scenario's step:
+`sequential` (one after the other, each on the outputs the previous ones just computed) for Gauss-Seidel, all
+together on the outputs of the previous point for Jacobi, like the harness's two orders (tested: identical
+trajectories). The scenario goes through the same checks as `run` first (harness.master.resolve: names,
+causalities, types, inputs driven twice). Parameters and constant sources become start values of the embedded
+FMUs (every type); recorded outputs and locals become container outputs named `instance.variable` (an output
+that drives a connection is already exposed under that name by the container, and is not declared twice);
+recorded inputs and parameters are not outputs of any FMU and are left out (returned, and printed by the
+command). fmu-manipulation-toolbox ships its container binary for linux64, win64 and darwin64; the container
+declares the platforms that every component carries.
 """
 from __future__ import annotations
 
-import copy
 import io
+import logging
 import shutil
 import tempfile
-import uuid
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-from fmpy import read_model_description
-from fmpy.container_fmu.cli import create_container_fmu
-from fmpy.container_fmu.config import Component, Configuration, Connection
-from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
-
-from ..files import write_atomic
 from ..errors import ScenarioError
+from ..files import write_atomic
+from ..fmu import Pool
 from ..scenario import Scenario, split_name
 
 
-def _variable(name: str, causality: str, start: str | None = None, variability: str = "continuous"
-              ) -> ModelVariable:
-    v = ModelVariable(name=name, causality=causality, type="Real", variability=variability, valueReference=0)
-    v.start = start
-    return v
-
-
-def _float64(v: ModelVariable) -> ModelVariable:
-    w = copy.copy(v)
-    w.type = "Float64"
-    return w
+def _text(value: object) -> str:
+    """A start value as fmu-manipulation-toolbox reads it (true/false for a Boolean)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 def platforms(fmu: Path) -> set[str]:
@@ -50,72 +41,87 @@ def platforms(fmu: Path) -> set[str]:
                 and not n.endswith("/")}
 
 
-def keep_platforms(container: Path, carried: set[str]) -> None:
-    """Rewrite the container archive without the binaries/<platform>/ folders of fmpy's container binary
-    for which some component has no binary: the container declares only platforms it can run on."""
-    drop = platforms(container) - carried
-    if not drop:
-        return
-    data = container.read_bytes()
-    with zipfile.ZipFile(io.BytesIO(data)) as zin, zipfile.ZipFile(container, "w", zipfile.ZIP_DEFLATED) as zout:
-        for item in zin.infolist():
-            parts = item.filename.split("/")
-            if not (parts[0] == "binaries" and len(parts) > 1 and parts[1] in drop):
-                zout.writestr(item, zin.read(item))
+def fix_initial_unknowns(fmu: Path) -> None:
+    """Rewrite the container's modelDescription.xml without the InitialUnknowns of outputs that have
+    initial="exact" (FMI 2.0 lists only calculated ones there; fmu-manipulation-toolbox 2.0 lists every
+    output), so that fmpy.validation.validate_fmu finds no problem."""
+    data = fmu.read_bytes()
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        variables = root.find("ModelVariables")
+        exact = {i + 1 for i, v in enumerate(variables) if v.get("initial") == "exact"}
+        initial = root.find("ModelStructure/InitialUnknowns")
+        if initial is None or not any(int(u.get("index")) in exact for u in initial):
+            return
+        for u in [u for u in initial if int(u.get("index")) in exact]:
+            initial.remove(u)
+        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as out:
+            for item in z.infolist():
+                out.writestr(item, ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+                             if item.filename == "modelDescription.xml" else z.read(item))
 
 
-def build(sc: Scenario, out: Path, name: str) -> Path:
-    """Write the container FMU `out` for the scenario (temporary name, then rename)."""
-    comps, mvars = {}, {}
-    for inst, spec in sc.fmus.items():
-        md = read_model_description(str(spec.path))
-        comps[inst] = Component(inst, spec.path, md)
-        mvars[inst] = {v.name: v for v in md.modelVariables}
-    md = ModelDescription(fmiVersion="2.0", modelName=name, description=sc.description or sc.name,
-                          instantiationToken="{%s}" % uuid.uuid5(uuid.NAMESPACE_URL, f"glue-dosing/{name}/{sc.name}"),
-                          coSimulation=CoSimulation(modelIdentifier="container_fmu"))
-    md.coSimulation.fixedInternalStepSize = sc.step
-    md.defaultExperiment = DefaultExperiment()
-    md.defaultExperiment.startTime, md.defaultExperiment.stopTime = repr(sc.start_time), repr(sc.stop_time)
-    md.defaultExperiment.stepSize = repr(sc.step)
-    variables, mappings, outputs = [_variable("time", "independent")], {}, []
-    for inst, spec in sc.fmus.items():
-        for p, value in spec.parameters.items():
-            if mvars[inst][p].type != "Real":
-                raise ScenarioError(f"{sc.name}: {inst}.{p} is {mvars[inst][p].type}; fmpy's container reads FMI 2 "
-                                    "Integer/Boolean variables as Real, so only Real parameters can be set")
-            v = _variable(f"{inst}.{p}", "parameter", repr(float(value)), "fixed")
-            variables.append(v)
-            mappings[v] = [(comps[inst], mvars[inst][p])]
+def build(sc: Scenario, out: Path, name: str) -> tuple[Path, list[str]]:
+    """Write the container FMU `out` for the scenario (temporary name, then rename); returns its path and the
+    recorded variables left out (inputs and parameters, which no FMU outputs)."""
+    from fmu_manipulation_toolbox.container import FMUContainer
+    from fmu_manipulation_toolbox.container.errors import FMUContainerError
+
+    from ..master import resolve
+    pool = Pool()
+    try:
+        w = resolve(sc, pool)                           # the checks of `run`
+    finally:
+        pool.close()
     for dst, src in sc.sources.items():
         if src["type"] != "constant":
             raise ScenarioError(f"{sc.name}: source for '{dst}' is {src['type']}; the container takes constants")
-        inst, var = split_name(dst, sc.name)
-        v = _variable(dst, "input", repr(float(src["value"])))
-        variables.append(v)
-        mappings[v] = [(comps[inst], mvars[inst][var])]
-    for q in sc.record or []:
-        inst, var = split_name(q, sc.name)
-        v = _variable(q, "output")
-        variables.append(v)
-        mappings[v] = [(comps[inst], mvars[inst][var])]
-        outputs.append(Unknown(index=len(variables), variable=v))
-    md.modelVariables, md.outputs, md.initialUnknowns = variables, outputs, list(outputs)
-    conns = []
-    for c in sc.connections:
-        (si, sv), (di, dv) = split_name(c.src, sc.name), split_name(c.dst, sc.name)
-        conns.append(Connection(comps[si], [_float64(mvars[si][sv])], comps[di], [_float64(mvars[di][dv])]))
-    cfg = Configuration(parallelDoStep=False, modelDescription=md, components=list(comps.values()),
-                        connections=conns, variableMappings=mappings)
     work = Path(tempfile.mkdtemp(prefix="container-"))
+    left_out: list[str] = []
+    quiet = logging.getLogger("fmu_manipulation_toolbox")
+    level, quiet.level = quiet.level, logging.CRITICAL + 1
     try:
+        files = {}
+        for inst, spec in sc.fmus.items():              # the FMUs side by side (one file per distinct FMU)
+            files.setdefault(spec.path, f"fmu{len(files)}.fmu")
+            shutil.copyfile(spec.path, work / files[spec.path])
+        c = FMUContainer(name, work, fmi_version=2)
+        c.start_time, c.stop_time = sc.start_time, sc.stop_time
+        for inst, spec in sc.fmus.items():
+            c.get_fmu(files[spec.path], inst)
+        for conn in sc.connections:
+            (si, sv), (di, dv) = split_name(conn.src, sc.name), split_name(conn.dst, sc.name)
+            c.add_link(si, sv, di, dv)
+        for inst, spec in sc.fmus.items():
+            for p, value in spec.parameters.items():
+                c.add_start_value(inst, p, _text(value))
+        for dst, src in sc.sources.items():
+            inst, var = split_name(dst, sc.name)
+            c.add_start_value(inst, var, _text(src["value"]))
+        linked = {conn.src for conn in sc.connections}
+        for q in w.record:
+            inst, var = split_name(q, sc.name)
+            causality = _causality(sc, inst, var)
+            if causality in ("input", "parameter", "calculatedParameter", "independent"):
+                left_out.append(q)
+            elif q not in linked:
+                c.add_output(inst, var, q)
         out.parent.mkdir(parents=True, exist_ok=True)
-        carried = set.intersection(*(platforms(spec.path) for spec in sc.fmus.values()))
 
         def write(tmp: Path) -> None:
-            create_container_fmu(cfg, work, tmp)                # fmpy empties `work`, builds there
-            keep_platforms(tmp, carried)
+            c.make_fmu(tmp.resolve(), sc.step, sequential=sc.coupling == "gauss-seidel")
+            fix_initial_unknowns(tmp)
         write_atomic(out, write)
+    except FMUContainerError as e:
+        raise ScenarioError(f"{sc.name}: the container refuses the scenario: {e.reason}") from None
     finally:
+        quiet.level = level
         shutil.rmtree(work, ignore_errors=True)
-    return out
+    return out, left_out
+
+
+def _causality(sc: Scenario, inst: str, var: str) -> str:
+    """The causality of `inst.var` (read from the FMU's model description)."""
+    from ..results.variables import model_description
+    md = model_description(sc.fmus[inst].path)
+    return next(v.causality for v in md.modelVariables if v.name == var)
