@@ -340,3 +340,34 @@ def test_an_algebraic_loop_that_does_not_converge_is_one_line(fmus, tmp_path):
         + p.stderr.split("relative change ")[1].split(" after")[0]
         + " after 30 iterations (loop_tolerance 1e-10)"]
     assert not (tmp_path / "out").exists()
+
+
+def test_ssp_and_container_exports_carry_every_type_after_the_checks_of_run(fmus, tmp_path):
+    import zipfile
+    from fmpy.ssp.ssd import read_ssd
+    text = _typed(fmus)
+    path = scenario(tmp_path, text)
+    p = cli("ssp", str(path), "--out", str(tmp_path / "t.ssp"))
+    assert p.returncode == 0, p.stderr
+    read_ssd(str(tmp_path / "t.ssp"), validate=True)                  # the SSP 1.0 schemas shipped with fmpy
+    with zipfile.ZipFile(tmp_path / "t.ssp") as z:
+        ssd, ssv = z.read("SystemStructure.ssd").decode(), z.read("resources/stair.ssv").decode()
+    assert 'name="label" kind="output">\n            <ssc:String' in ssd and "<ssc:Boolean" in ssd
+    assert '<ssv:Integer value="5"' in ssv and '<ssv:String value="s"' in ssv
+    bad = text.replace('from = "stair.flag"', 'from = "stair.x"')         # Real -> Boolean
+    for cmd, out in (("ssp", "b.ssp"), ("container", "b.fmu")):
+        p = cli(cmd, str(scenario(tmp_path, bad, "bad")), "--out", str(tmp_path / out))
+        assert p.returncode == 2 and "the types do not match" in p.stderr and not (tmp_path / out).exists()
+
+
+def test_a_typed_system_as_a_container_fmu_matches_the_harness(fmus, tmp_path):
+    path = scenario(tmp_path, _typed(fmus, limit=100))
+    p = cli("container", str(path), "--out", str(tmp_path / "typed.fmu"))
+    assert p.returncode == 0 and "left out: stair.gain, echo.n_in, echo.r_in, echo.b_in, echo.s_in" in p.stdout
+    names = ["stair.count", "stair.x", "stair.flag", "echo.n_out", "echo.r_out", "echo.b_out"]
+    ref = fmpy.simulate_fmu(str(tmp_path / "typed.fmu"), stop_time=1.0, output_interval=0.1, output=names)
+    out = tmp_path / "out"
+    assert cli("run", str(path), "--out", str(out), "--quiet").returncode == 0
+    df = pd.read_csv(out / "result.csv")
+    for q in names:                                  # Gauss-Seidel in both: the container runs `sequential`
+        assert np.max(np.abs(df[q].to_numpy(dtype=float) - ref[q].astype(float))) < 1e-12, q

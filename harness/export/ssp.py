@@ -31,6 +31,13 @@ for _prefix, _uri in (("ssc", SSC), ("ssd", SSD), ("ssv", SSV)):
 CONNECTOR_KIND = {"input": "input", "output": "output", "parameter": "parameter"}
 
 
+def ssp_type(fmi_type: str) -> str:
+    """The SSP 1.0 type (Real, Integer, Boolean, String, Enumeration) of an FMI 2.0/3.0 type."""
+    from ..types import kind
+    return {"float": "Real", "int": "Integer", "enum": "Enumeration", "bool": "Boolean",
+            "str": "String"}[kind(fmi_type)]
+
+
 def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
@@ -67,10 +74,13 @@ def parameter_set(name: str, rows: list[tuple[str, str, object]]) -> bytes:
     params = ET.SubElement(root, _q(SSV, "Parameters"))
     for var, vtype, value in rows:
         p = ET.SubElement(params, _q(SSV, "Parameter"), {"name": var})
+        vtype = ssp_type(vtype)
         if vtype == "Boolean":
             text = "true" if value else "false"
         elif vtype == "Integer":
             text = str(int(value))
+        elif vtype in ("String", "Enumeration"):
+            text = str(value)                   # an enumeration by item name (or its value)
         else:
             text = repr(float(value))
         ET.SubElement(p, _q(SSV, vtype), {"value": text})
@@ -102,7 +112,7 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
                     raise ScenarioError(f"{sc.name}: {inst}.{var} has causality {causality}; "
                                         "an SSP connector must be an input, output or parameter")
                 c = ET.SubElement(conns, _q(SSD, "Connector"), {"name": var, "kind": kind})
-                ET.SubElement(c, _q(SSC, models[inst].variables[var].type))
+                ET.SubElement(c, _q(SSC, ssp_type(models[inst].variables[var].type)))
         if rows[inst]:
             pbs = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
             ET.SubElement(pbs, _q(SSD, "ParameterBinding"), {"source": ssv_name(index, inst)})
@@ -118,7 +128,14 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
 
 
 def export(sc: Scenario, out: Path, system: str, extra: list[str] | None = None) -> Path:
-    """Write the .ssp archive `out` (temporary name, then rename)."""
+    """Write the .ssp archive `out` (temporary name, then rename), after the checks of `run`."""
+    from ..fmu import Pool
+    from ..master import resolve
+    pool = Pool()
+    try:
+        resolve(sc, pool)                       # names, causalities, types, inputs driven twice
+    finally:
+        pool.close()
     models = {inst: Unpacked(spec.path) for inst, spec in sc.fmus.items()}
     try:
         rows = bindings(sc, models)
