@@ -15,7 +15,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
 from . import archives, types
 from .errors import FmuError, ScenarioError
 
-FMI2_DISCARD = 2
+FMI2_DISCARD, FATAL = 2, 4                                  # fmi2Status/fmi3Status values
 FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3          # fmi2StatusKind
 
 
@@ -73,6 +73,7 @@ class Instance:
     """One instance of an FMU (Co-Simulation, or FMI 2.0 Model Exchange for tests), with its log in `log`."""
 
     fmi3 = False                 # an FMI 3.0 FMU (fmpy's FMU3Slave); else its `fmu` has fmpy's FMI 2.0 API
+    fatal = False                # a call returned fmi2Fatal/fmi3Fatal: no further call to the FMU (FMI 2.0 2.1.3)
 
     def __init__(self, unpacked: Unpacked, name: str, kind: str = "CS", logging_on: bool = False):
         self.unpacked, self.name, self.md = unpacked, name, unpacked.md
@@ -174,6 +175,7 @@ class Instance:
         try:
             return fn(*args)
         except FMICallException as e:
+            self.fatal = self.fatal or e.status == FATAL
             raise FmuError(f"{self.name}: {what} failed ({e.function} returned status {e.status}): "
                            f"{self.last_error()}", e.status) from None
 
@@ -250,6 +252,9 @@ class Pool:
         interface = interface_of(un, interface)
         key = (path, name, interface)
         inst = self._instances.get(key)
+        if any(i.fatal for (p, _, _), i in self._instances.items() if p == path):
+            raise FmuError(f"{path.name}: an earlier call returned fmiFatal; no FMU of it may be called again "
+                           "in this process", FATAL)
         if inst is None:
             check_interface(un, interface, str(path))
             make = Instance if interface == "cs" else _me_adapter(un, str(path))
@@ -262,7 +267,11 @@ class Pool:
         return inst
 
     def close(self) -> None:
-        for inst in self._instances.values():
+        """Terminate and free every instance, except those of an FMU that returned fmiFatal (no call allowed)."""
+        dead = {p for (p, _, _), i in self._instances.items() if i.fatal}
+        for (path, _, _), inst in self._instances.items():
+            if path in dead:
+                continue
             try:
                 inst.fmu.terminate()
             except Exception:

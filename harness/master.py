@@ -35,7 +35,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from . import loops, types
 from .errors import FmuError, RunError, ScenarioError
-from .fmu import FMI2_DISCARD, Instance, Pool, check_interface
+from .fmu import FATAL, FMI2_DISCARD, Instance, Pool, check_interface
 from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
@@ -452,7 +452,9 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
                 failure = loop.run(sc.start_time, sc.step, n, m, src, final_row)
             else:
                 failure = _python_chunk(sc, w, n, m, src, rec, final_row)
-            if failure is not None:
+            if failure is not None and failure.status == FATAL:
+                w.instances[failure.fmu].fatal = True
+            if failure is not None and failure.status != FATAL:
                 stopped = _requested_stop(sc, w, failure)
                 if stopped is not None and stopped.sampled:
                     times[stopped.keep - 1] = stopped.time

@@ -371,3 +371,12 @@ def test_a_typed_system_as_a_container_fmu_matches_the_harness(fmus, tmp_path):
     df = pd.read_csv(out / "result.csv")
     for q in names:                                  # Gauss-Seidel in both: the container runs `sequential`
         assert np.max(np.abs(df[q].to_numpy(dtype=float) - ref[q].astype(float))) < 1e-12, q
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_an_fmu_error_stays_an_error(fmus, tmp_path, engine):
+    text = _typed(fmus).replace("limit = 5", "limit = 5, fail_at = 3")
+    out = tmp_path / "out"
+    p = cli("run", str(scenario(tmp_path, text)), "--out", str(out), "--quiet", "--engine", engine)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert p.stderr.startswith("harness: error: s: stair: fmi2DoStep failed at t = 0.3 s") and not out.exists()
