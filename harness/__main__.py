@@ -1,5 +1,20 @@
+import os
 import sys
 
 from .cli import main
+from .fmu import embedded_python_loaded
 
-sys.exit(main())
+
+def entry() -> None:
+    """`python -m harness` and the console script: main(), then exit with its status; after an FMU that
+    embeds Python, without the process's exit handlers (harness.fmu.embedded_python_loaded says why)."""
+    code = main()
+    if embedded_python_loaded():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    entry()

@@ -17,6 +17,16 @@ from .errors import FmuError, ScenarioError
 
 FMI2_DISCARD, FATAL = 2, 4                                  # fmi2Status/fmi3Status values
 FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3          # fmi2StatusKind
+_embedded_python: set[str] = set()     # FMUs instantiated in this process that embed Python (see below)
+
+
+def embedded_python_loaded() -> bool:
+    """Has this process instantiated an FMU that runs Python in-process (pythonfmu, pythonfmu3: the archive
+    has resources/slavemodule.txt)? Their binaries cannot be unloaded (C++ unique symbols), and at process exit
+    their destructor finalizePythonInterpreter reads an instance that their static destructors freed just
+    before (valgrind: invalid read in pythonfmu 0.7.0), which aborts the process now and then after everything
+    was written; `python -m harness` then ends with os._exit (harness/__main__.py)."""
+    return bool(_embedded_python)
 
 
 def read_description(path: Path) -> Any:
@@ -82,6 +92,8 @@ class Instance:
         self.log: list[tuple[int, str]] = []
         self.categories: list[str] = []                    # log category of each entry of self.log
         self.used = False
+        if (Path(unpacked.dir) / "resources" / "slavemodule.txt").is_file():
+            _embedded_python.add(str(unpacked.path))
         if self.fmi3:
             self._init_fmi3(identifier, name, logging_on)
             return
