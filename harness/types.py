@@ -70,7 +70,7 @@ _FMI2 = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", **{t: "Intege
 
 
 def _decoded(fn: Callable) -> Callable:
-    return lambda vr: [b.decode("utf-8", errors="replace") if b is not None else "" for b in fn(vr)]
+    return lambda vr: [b.decode("utf-8", errors="replace") if isinstance(b, bytes) else (b or "") for b in fn(vr)]
 
 
 def getter(fmu: Any, type_name: str, fmi3: bool) -> Callable[[list[int]], list[Any]]:
