@@ -120,8 +120,8 @@ def cmd_compare(a: argparse.Namespace) -> None:
     _run_into(a.out, _scenarios(a.scenarios, _overrides(a)), a, subdirs=True)
 
 
-def _check_one(path: str, overrides: list[str]) -> int:
-    """Validate one scenario file completely (no run); returns its number of runs."""
+def _check_one(path: str, overrides: list[str]) -> tuple[int, list[str]]:
+    """Validate one scenario file completely (no run); returns its number of runs and its algebraic loops."""
     from .limits import check_record_size
     raw = load_raw(Path(path))
     scs = load(path, overrides)
@@ -129,13 +129,15 @@ def _check_one(path: str, overrides: list[str]) -> int:
         from .sweep.definition import parse
         parse(raw["sweep"], path)
     pool = Pool()
+    found: list[str] = []
     try:
         for sc in scs:
             w = resolve(sc, pool)
             check_record_size(sc, len(w.rec))
+            found += [n for n in w.loop_names() if n not in found]
     finally:
         pool.close()
-    return len(scs)
+    return len(scs), found
 
 
 def cmd_check(a: argparse.Namespace) -> None:
@@ -144,14 +146,15 @@ def cmd_check(a: argparse.Namespace) -> None:
     failed = 0
     for f in a.scenarios:
         try:
-            n = _check_one(f, _overrides(a))
+            n, found = _check_one(f, _overrides(a))
         except HarnessError as e:
             if len(a.scenarios) == 1:
                 raise
             print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
             failed += 1
             continue
-        print(f"{f}: ok ({n} run{'s' if n != 1 else ''})")
+        print(f"{f}: ok ({n} run{'s' if n != 1 else ''})"
+              + "".join(f"; algebraic loop {x} (fixed-point iteration)" for x in found))
     if failed:
         raise ScenarioError(f"{failed} of {len(a.scenarios)} scenario files failed the check")
 
@@ -189,7 +192,8 @@ def cmd_container(a: argparse.Namespace) -> None:
     """harness container: the scenario's closed loop as one FMU."""
     from .export.container import build
     sc = _one(a, "a container")
-    print(build(sc, Path(a.out), a.name or sc.name))
+    path, left_out = build(sc, Path(a.out), a.name or sc.name)
+    print(path if not left_out else f"{path} (not outputs of any FMU, left out: {', '.join(left_out)})")
 
 
 def cmd_sweep(a: argparse.Namespace) -> None:
@@ -333,7 +337,7 @@ def _parser() -> _Parser:
                    help="an unconnected output to expose as a connector, repeatable")
     s.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     s.set_defaults(fn=cmd_ssp)
-    b = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmpy container)")
+    b = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmu-manipulation-toolbox container)")
     b.add_argument("scenario", help="scenario file (.toml) without variants")
     b.add_argument("--out", required=True, help="the .fmu file to write")
     b.add_argument("--name", help="model name (default: the scenario name)")

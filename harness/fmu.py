@@ -16,8 +16,18 @@ from . import archives, types
 from .errors import FmuError, ScenarioError
 from .isolation import record
 
-FMI2_DISCARD = 2
+FMI2_DISCARD, FATAL = 2, 4                                  # fmi2Status/fmi3Status values
 FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3          # fmi2StatusKind
+_embedded_python: set[str] = set()     # FMUs instantiated in this process that embed Python (see below)
+
+
+def embedded_python_loaded() -> bool:
+    """Has this process instantiated an FMU that runs Python in-process (pythonfmu, pythonfmu3: the archive
+    has resources/slavemodule.txt)? Their binaries cannot be unloaded (C++ unique symbols), and at process exit
+    their destructor finalizePythonInterpreter reads an instance that their static destructors freed just
+    before (valgrind: invalid read in pythonfmu 0.7.0), which aborts the process now and then after everything
+    was written; `python -m harness` then ends with os._exit (harness/__main__.py)."""
+    return bool(_embedded_python)
 
 
 def read_description(path: Path) -> Any:
@@ -74,6 +84,7 @@ class Instance:
     """One instance of an FMU (Co-Simulation, or FMI 2.0 Model Exchange for tests), with its log in `log`."""
 
     fmi3 = False                 # an FMI 3.0 FMU (fmpy's FMU3Slave); else its `fmu` has fmpy's FMI 2.0 API
+    fatal = False                # a call returned fmi2Fatal/fmi3Fatal: no further call to the FMU (FMI 2.0 2.1.3)
 
     isolated = False                                       # True: the FMU runs in a process of its own
 
@@ -83,6 +94,8 @@ class Instance:
         self.log: list[tuple[int, str]] = []
         self.categories: list[str] = []                    # log category of each entry of self.log
         self.used = False
+        if (Path(unpacked.dir) / "resources" / "slavemodule.txt").is_file():
+            _embedded_python.add(str(unpacked.path))
         identifier = (self.md.coSimulation if kind == "CS" else self.md.modelExchange).modelIdentifier
         self.fmu = self._open(identifier, kind, logging_on)
 
@@ -184,6 +197,7 @@ class Instance:
         try:
             return fn(*args)
         except FMICallException as e:
+            self.fatal = self.fatal or e.status == FATAL
             raise FmuError(f"{self.name}: {what} failed ({e.function} returned status {e.status}): "
                            f"{self.last_error()}", e.status) from None
 
@@ -261,6 +275,9 @@ class Pool:
         interface = interface_of(un, interface)
         key = (path, name, interface, isolation)
         inst = self._instances.get(key)
+        if any(i.fatal for (p, *_), i in self._instances.items() if p == path):
+            raise FmuError(f"{path.name}: an earlier call returned fmiFatal; no FMU of it may be called again "
+                           "in this process", FATAL)
         if inst is None:
             check_interface(un, interface, str(path))
             if isolation == "process":
@@ -280,7 +297,11 @@ class Pool:
         return inst
 
     def close(self) -> None:
-        for inst in self._instances.values():
+        """Terminate and free every instance, except those of an FMU that returned fmiFatal (no call allowed)."""
+        dead = {p for (p, _, _), i in self._instances.items() if i.fatal}
+        for (path, _, _), inst in self._instances.items():
+            if path in dead:
+                continue
             try:
                 inst.fmu.terminate()
             except Exception:

@@ -250,10 +250,11 @@ def main() -> None:
             importlib.import_module(module)
         _send(wfd, "ready")
         _serve(rfd, wfd)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, BrokenPipeError):
         pass
-    except BrokenPipeError:
-        pass
+    from ..fmu import embedded_python_loaded
+    if embedded_python_loaded():          # as harness/__main__.py: skip the exit handlers such FMUs break
+        os._exit(0)
 
 
 if __name__ == "__main__":
