@@ -1,4 +1,4 @@
-"""Loading FMI 2.0 Co-Simulation FMUs with fmpy: check the archive, extract once (harness.archives), capture
+"""Loading FMI 2.0 Co-Simulation FMUs (and, through harness.me, FMI 2.0/3.0 Model Exchange FMUs) with fmpy: check the archive, extract once (harness.archives), capture
 the FMU's log, set/get by name."""
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
 
 from . import archives
 from .errors import FmuError, ScenarioError
+from .me import has_cs, has_me
 
 
 def read_description(path: Path) -> Any:
@@ -39,8 +40,8 @@ class Unpacked:
 
     def __init__(self, path: Path):
         self.md = read_description(path)
-        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
-            raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation FMU")
+        if not (has_cs(self.md) or has_me(self.md)):
+            raise ScenarioError(f"{path}: not an FMI 2.0 Co-Simulation or FMI 2.0/3.0 Model Exchange FMU")
         self.path = path
         self._dir: str | None = None
         self.variables = {v.name: v for v in self.md.modelVariables}
@@ -156,12 +157,18 @@ class Pool:
             self._unpacked[path] = Unpacked(path)
         return self._unpacked[path]
 
-    def instance(self, path: Path, name: str) -> Instance:
-        """A fresh-state instance: new, or an earlier one after fmi2Reset."""
-        key = (path, name)
+    def instance(self, path: Path, name: str, interface: str = "cs", integrator: dict | None = None) -> Instance:
+        """A fresh-state instance: new, or an earlier one after fmi2Reset; interface 'me' integrates a Model
+        Exchange FMU with `integrator` (harness.me)."""
+        key = (path, name, interface, tuple(sorted((integrator or {}).items())))
         inst = self._instances.get(key)
         if inst is None:
-            inst = self._instances[key] = Instance(self.unpacked(path), name)
+            if interface == "me":
+                from .me.instance import MeInstance
+                inst = MeInstance(self.unpacked(path), name, **(integrator or {}))
+            else:
+                inst = Instance(self.unpacked(path), name)
+            self._instances[key] = inst
         elif inst.used:
             inst.log.clear()
             inst.categories.clear()

@@ -26,12 +26,14 @@ import numpy as np
 from . import native
 from fmpy.fmi1 import FMICallException
 
+from . import me
 from .errors import FmuError, RunError, ScenarioError
 from .fmu import Instance, Pool
 from .limits import check_record_size
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
 
+REAL_TYPES = ("Real", "Float64")   # FMI 2.0 Real; FMI 3.0 Float64 (of Model Exchange FMUs, harness.me)
 CHUNK = 20_000          # communication steps per native call (progress and divergence checks in between)
 CHUNK_SECONDS = 0.5     # with a deadline or progress display: chunks of about this much compute
 FIRST_CHUNK = 16        # steps of the first (timing) chunk when chunks are sized by compute time
@@ -66,7 +68,7 @@ class RunResult:
 
 def _check_type(inst: str, var: Any, value: Any, where: str) -> None:
     """The value of a [parameters] entry must match the variable's FMI type."""
-    if var.type == "Real":
+    if var.type in REAL_TYPES:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{where}: {inst}.{var.name} is Real, got {value!r}")
         return
@@ -84,8 +86,10 @@ def _check_type(inst: str, var: Any, value: Any, where: str) -> None:
 def resolve(sc: Scenario, pool: Pool) -> Wiring:
     """Check every name of the scenario against the FMUs; instances come fresh (or reset) from the pool."""
     where = str(sc.source_file or sc.name)
-    for spec in sc.fmus.values():
-        pool.unpacked(spec.path)                                 # FMU exists and is readable
+    interfaces = {n: me.interface(pool.unpacked(spec.path).md, spec.interface, f"{where} [fmus.{n}]")
+                  for n, spec in sc.fmus.items()}                # FMU exists, is readable, has the interface
+    for n, spec in sc.fmus.items():
+        me.check_integrator(spec.integrator, interfaces[n], f"{where} [fmus.{n}.integrator]")
     names = list(sc.fmus)
     index = {n: i for i, n in enumerate(names)}
 
@@ -97,7 +101,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
         if causality and v.causality not in causality:
             raise ScenarioError(f"{where}: {what} '{qualified}' is a {v.causality} variable, "
                                 f"not {' or '.join(sorted(causality))}")
-        if v.type != "Real":
+        if v.type not in REAL_TYPES:
             raise ScenarioError(f"{where}: {what} '{qualified}' is {v.type}; only Real variables can be used here")
         return index[inst], v
 
@@ -120,7 +124,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
         sources.append((df, dv.valueReference, make_source(spec, base, f"{where} [sources] '{dst}'")))
     if sc.record is None:                                        # default: all outputs and driven inputs
         record = [f"{n}.{v.name}" for n in names for v in pool.unpacked(sc.fmus[n].path).md.modelVariables
-                  if v.type == "Real" and (v.causality == "output" or f"{n}.{v.name}" in driven)]
+                  if v.type in REAL_TYPES and (v.causality == "output" or f"{n}.{v.name}" in driven)]
     else:
         record = list(dict.fromkeys(sc.record))
     rec = []
@@ -135,7 +139,7 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                 raise ScenarioError(f"{where} [fmus.{n}.parameters]: {n}.{p} is a {v.causality} variable "
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
-    instances = [pool.instance(sc.fmus[n].path, n) for n in names]
+    instances = [pool.instance(sc.fmus[n].path, n, interfaces[n], sc.fmus[n].integrator or None) for n in names]
     return Wiring(names, instances, conns, sources, record, rec)
 
 
@@ -293,8 +297,11 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
     each); a run still going then raises Timeout. `progress`: a progress bar on a terminal's stderr."""
     w = resolve(sc, pool)
     check_record_size(sc, len(w.rec))                       # before anything is allocated or initialized
+    any_me = any(isinstance(i.fmu, me.MeSlave) for i in w.instances)
     if engine == "auto":
-        engine = "native" if native.available() else "python"
+        engine = "native" if native.available() and not any_me else "python"
+    elif engine == "native" and any_me:
+        raise ScenarioError(f"{sc.name}: Model Exchange FMUs run in the Python loop only (engine 'python')")
     try:
         _initialize(sc, w)
     except FmuError as e:

@@ -27,6 +27,8 @@ class FmuSpec:
     name: str
     path: Path
     parameters: dict[str, Any] = field(default_factory=dict)
+    interface: str | None = None                  # 'cs' or 'me'; None: CS if the FMU has it, else ME
+    integrator: dict[str, Any] = field(default_factory=dict)   # ME: method ('cvode'/'rk4'), step, tolerance
 
 
 @dataclass
@@ -175,7 +177,8 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
         if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
             raise ScenarioError(f"{wf}: needs a string 'path' to the .fmu")
         params = _table(spec, "parameters", wf)
-        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params))
+        fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params), spec.get("interface"),
+                             dict(_table(spec, "integrator", wf)))
 
     conns = []
     conn_list = raw.get("connections", [])
