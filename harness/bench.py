@@ -48,6 +48,37 @@ def _fmpy_simulate(stop: float, step: float) -> float:
     return time.perf_counter() - t0
 
 
+def _plant_me(stop: float, step: float, rtol: float) -> scenario.Scenario:
+    """The plant alone through its Model Exchange interface, integrated by the master with CVode."""
+    sc = copy.deepcopy(_plant_alone(stop, step))
+    sc.name = "plant_me"
+    sc.fmus["plant"].interface = "me"
+    sc.fmus["plant"].integrator = {"method": "cvode", "tolerance": rtol}
+    return sc
+
+
+def _fmpy_simulate_me(stop: float, step: float, rtol: float) -> float:
+    """fmpy.simulate_fmu on the plant's ME interface with CVode, same tolerance, input and output interval."""
+    from fmpy import simulate_fmu
+    fmu = str(ROOT / "build" / "fmus" / "GlueDosingPlant.fmu")
+    t0 = time.perf_counter()
+    simulate_fmu(fmu, stop_time=stop, output_interval=step, relative_tolerance=rtol, start_values={"u": 98.0},
+                 output=["y"], fmi_type="ModelExchange", solver="CVode")
+    return time.perf_counter() - t0
+
+
+def me_rows(pool: Pool) -> list[tuple[str, float, float]]:
+    """The plant through ME: the harness (CVode, Python loop) against fmpy.simulate_fmu with CVode; the
+    ratio column is harness / fmpy (target <= 1.2)."""
+    stop, step, rtol = 2.0, 1e-3, 1e-5
+    sc = _plant_me(stop, step, rtol)
+    n = sc.n_steps
+    fmpy_us = _best(lambda: _fmpy_simulate_me(stop, step, rtol)) / n * 1e6
+    harness_us = _best(lambda: _harness(sc, pool, "python")) / n * 1e6
+    return [("plant ME, CVode rtol 1e-5, H = 1e-3 s: fmpy simulate_fmu (whole call)", fmpy_us, 1.0),
+            ("plant ME, same: harness stepping (x fmpy; target <= 1.2)", harness_us, harness_us / fmpy_us)]
+
+
 def _libcosim(sc: scenario.Scenario) -> float | None:
     try:
         from .interop import run_libcosim
@@ -106,6 +137,7 @@ def main() -> None:
         p_fmpy = _best(lambda: _fmpy_simulate(2.0, 1e-4), 1) / plant.n_steps * 1e6
         rows += [("plant alone: compute", p_compute, 1.0), ("plant alone: harness", p_harness, p_harness / p_compute),
                  ("plant alone: fmpy simulate_fmu", p_fmpy, p_fmpy / p_compute)]
+        me = me_rows(pool)
     finally:
         pool.close()
     print(f"{'measurement':<74} {'us/step':>10} {'x compute':>10}")
@@ -113,6 +145,9 @@ def main() -> None:
         print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
     print(f"\nharness overhead over compute, paper_step: {harness - compute:.3f} us/step "
           f"(target <= 1.5 us for two FMUs; ratio {harness / compute:.2f}, target <= 1.2)")
+    print(f"\n{'Model Exchange':<74} {'us/step':>10} {'x fmpy':>10}")
+    for name, us, ratio in me:
+        print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
     print(f"\n{'sweep':<74} {'value':>10} {'ratio':>10}")
     for name, value, ratio in sweep_scaling():
         print(f"{name:<74} {value:10.4f} {ratio:10.2f}")

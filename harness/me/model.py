@@ -25,6 +25,7 @@ class MeModel:
         self._pz = self.z.ctypes.data_as(_DP)
         self._get_dx = fmu.getContinuousStateDerivatives if self.fmi3 else fmu.getDerivatives
         self._update = fmu.updateDiscreteStates if self.fmi3 else fmu.newDiscreteStates
+        self.needs_completed_step = bool(md.modelExchange.needsCompletedIntegratorStep)
 
     def set_time(self, t: float) -> None:
         self.fmu.setTime(t)
@@ -55,7 +56,10 @@ class MeModel:
         return self.z.copy()
 
     def completed_step(self) -> tuple[bool, bool]:
-        """fmi2/3CompletedIntegratorStep: (enter event mode, terminate simulation)."""
+        """fmi2/3CompletedIntegratorStep: (enter event mode, terminate simulation); not called for an FMU
+        that declares it does not need it (completedIntegratorStepNotNeeded / needsCompletedIntegratorStep)."""
+        if not self.needs_completed_step:
+            return False, False
         enter, terminate = self.fmu.completedIntegratorStep()
         return bool(enter), bool(terminate)
 

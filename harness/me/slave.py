@@ -91,11 +91,16 @@ class MeSlave:
         return getattr(self.fmu, "get" + (_FMI3[fmi2_type] if self.fmi3 else fmi2_type))
 
     def _set(self, fmi2_type: str, vr: Any, values: Any) -> None:
-        if self.integrator is not None:       # a changed input between steps: restart the integrator
-            for r, v in zip(vr, values):
-                if r in self._inputs and self._held.get(r) != v:
-                    self._held[r] = v
-                    self._restart = True
+        if self.integrator is not None and len(vr) == 1 and vr[0] in self._inputs:
+            # an input between steps: the same value again changes nothing; a changed one restarts the
+            # integrator (the right-hand side jumps there)
+            if self._held.get(vr[0]) == values[0]:
+                return
+            self._held[vr[0]] = values[0]
+            self._restart = True
+        elif self.integrator is not None:
+            self._held.clear()
+            self._restart = True
         self._setter(fmi2_type)(vr, values)
 
     def setReal(self, vr: Any, values: Any) -> None:

@@ -63,7 +63,7 @@ def _model_description(version: int) -> str:
         return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="BouncingBall" instantiationToken="{GUID}"
   description="test-only bouncing ball" generationTool="tests/me_fmus/me_fmu.py">
-  <ModelExchange modelIdentifier="BouncingBall"/>
+  <ModelExchange modelIdentifier="BouncingBall" needsCompletedIntegratorStep="true"/>
   <UnitDefinitions>
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
