@@ -25,7 +25,8 @@ from ..scenario import Scenario, split_name
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-for _prefix, _uri in (("ssc", SSC), ("ssd", SSD), ("ssv", SSV)):
+OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+for _prefix, _uri in (("ssc", SSC), ("ssd", SSD), ("ssv", SSV), ("osp", OSP)):
     ET.register_namespace(_prefix, _uri)
 
 CONNECTOR_KIND = {"input": "input", "output": "output", "parameter": "parameter"}
@@ -112,8 +113,13 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
             (si, sv), (di, dv) = split_name(c.src, sc.name), split_name(c.dst, sc.name)
             ET.SubElement(links, _q(SSD, "Connection"), {
                 "startElement": si, "startConnector": sv, "endElement": di, "endConnector": dv})
-    ET.SubElement(root, _q(SSD, "DefaultExperiment"),
-                  {"startTime": repr(float(sc.start_time)), "stopTime": repr(float(sc.stop_time))})
+    de = ET.SubElement(root, _q(SSD, "DefaultExperiment"),
+                       {"startTime": repr(float(sc.start_time)), "stopTime": repr(float(sc.stop_time))})
+    # the communication step, where libcosim and ECOS read it (SSP 1.0 has no attribute for it)
+    note = ET.SubElement(ET.SubElement(de, _q(SSD, "Annotations")), _q(SSC, "Annotation"),
+                         {"type": "com.opensimulationplatform"})
+    ET.SubElement(ET.SubElement(note, _q(OSP, "Algorithm")), _q(OSP, "FixedStepAlgorithm"),
+                  {"baseStepSize": repr(float(sc.step))})
     return _xml(root)
 
 

@@ -104,7 +104,13 @@ def deep_merge(base: dict, override: dict) -> dict:
 
 
 def load_raw(path: Path) -> dict:
-    """Read a scenario file as a TOML table, checked against the scenario schema (keys and names)."""
+    """Read a scenario file as a TOML table (an SSP system: the table ssp_in reads from it), checked against
+    the scenario schema (keys and names)."""
+    from . import ssp_in
+    if ssp_in.is_ssp(path):
+        raw = ssp_in.read(path)[0]
+        validate(raw, str(path))
+        return raw
     try:
         with open(path, "rb") as f:
             raw = tomllib.load(f)
