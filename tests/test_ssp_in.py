@@ -269,3 +269,30 @@ def test_an_ssp_archive_without_an_ssd_is_refused_in_one_line(tmp_path):
     with pytest.raises(ScenarioError, match="not an SSP package"):
         load(empty)
     assert ssp_in.is_ssp(empty) and not ssp_in.is_ssp(PAPER)
+
+
+def test_a_scenario_on_an_ssp_system_sweeps_like_the_scenario_file(tmp_path):
+    """`system = "loop.ssp"` in a scenario file: the SSP's FMUs, connections, parameters and experiment,
+    with the file's [sources], [record], [metrics] and [sweep]; each sweep run's metrics are those of
+    paper_step.toml with the same gain."""
+    from harness import master
+    from harness.fmu import Pool
+    from harness.results.outputs import compute_metrics
+    from harness.sweep.journal import read_journal
+    from harness.sweep.run import run_sweep
+    short = ["experiment.stop_time=2.0"]
+    assert cli("ssp", str(PAPER), "--out", str(tmp_path / "loop.ssp"), "--set", short[0]).returncode == 0
+    text = PAPER.read_text()
+    tables = text[text.index("[sources]"):]                     # sources, record, metrics of paper_step
+    path = write(tmp_path, 'name = "on_ssp"\nsystem = "loop.ssp"\n[experiment]\nrecord_every = 10\n' + tables +
+                 '\n[sweep]\nseed = 1\nsamples = 1\n[sweep.grid]\n"controller.eps" = [0.01, 0.02]\n', "on_ssp.toml")
+    assert cli("check", str(path)).returncode == 0
+    s = run_sweep(path, tmp_path / "out", workers=1, quiet=True)
+    assert s["runs_done"] == s["ok"] == 2
+    pool = Pool()
+    try:
+        for row in read_journal(tmp_path / "out").values():
+            sc = load(PAPER, short + [f"controller.eps={row['params']['controller.eps']}"])[0]
+            assert row["metrics"] == pytest.approx(compute_metrics(master.run(sc, pool)), rel=0, abs=0)
+    finally:
+        pool.close()

@@ -104,8 +104,9 @@ def deep_merge(base: dict, override: dict) -> dict:
 
 
 def load_raw(path: Path) -> dict:
-    """Read a scenario file as a TOML table (an SSP system: the table ssp_in reads from it), checked against
-    the scenario schema (keys and names)."""
+    """Read a scenario file as a TOML table (an SSP system: the table ssp_in reads from it; a TOML file with
+    `system = "x.ssp"`: that system's table with the file's tables merged in, arrays replaced), checked
+    against the scenario schema (keys and names)."""
     from . import ssp_in
     if ssp_in.is_ssp(path):
         raw = ssp_in.read(path)[0]
@@ -122,6 +123,14 @@ def load_raw(path: Path) -> dict:
         raise ScenarioError(f"{path}: not a TOML file (not UTF-8 text)") from None
     except OSError as e:
         raise ScenarioError(f"{path}: {e.strerror}") from None
+    if "system" in raw:                           # a scenario on an SSP system: the file's tables merged in
+        if not isinstance(raw["system"], str):
+            raise ScenarioError(f"{path}: 'system' must be the path of an .ssp or .ssd file")
+        system = Path(path).parent / raw["system"]
+        if not ssp_in.is_ssp(system):
+            raise ScenarioError(f"{path}: system {raw['system']!r} is not an SSP system (.ssp, .ssd or a folder "
+                                "with SystemStructure.ssd)")
+        raw = deep_merge(ssp_in.read(system)[0], raw)
     validate(raw, str(path))
     return raw
 
