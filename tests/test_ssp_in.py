@@ -296,3 +296,46 @@ def test_a_scenario_on_an_ssp_system_sweeps_like_the_scenario_file(tmp_path):
             assert row["metrics"] == pytest.approx(compute_metrics(master.run(sc, pool)), rel=0, abs=0)
     finally:
         pool.close()
+
+
+def test_an_ssp_with_a_pythonfmu_fmu_drives_the_plant_like_a_sine_source(tmp_path):
+    """A Sine FMU built by pythonfmu (FMI 2.0 CS, another exporter) with its parameters in a separate .ssv
+    drives the plant: the plant's output is that of the scenario with the harness's own sine source (Jacobi:
+    both feed the plant sin(2 pi f t_n) over [t_n, t_n+1]), to rounding of the sine's time argument."""
+    import subprocess
+    import sys
+    pytest.importorskip("pythonfmu")
+    p = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(ROOT / "tests" / "pythonfmu_models" /
+                        "Sine.py"), "-d", str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    text = (f'<?xml version="1.0" encoding="UTF-8"?>\n<ssd:SystemStructureDescription {NS} version="1.0" name="s">'
+            '<ssd:System name="s"><ssd:Elements>'
+            '<ssd:Component name="src" source="resources/Sine.fmu"><ssd:Connectors>'
+            '<ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>'
+            '<ssd:ParameterBindings><ssd:ParameterBinding source="resources/src.ssv"/></ssd:ParameterBindings>'
+            '</ssd:Component><ssd:Component name="plant" source="resources/GlueDosingPlant.fmu"/></ssd:Elements>'
+            '<ssd:Connections><ssd:Connection startElement="src" startConnector="y" endElement="plant" '
+            'endConnector="u"/></ssd:Connections></ssd:System>'
+            f'<ssd:DefaultExperiment startTime="0" stopTime="2">{OSP_STEP.format(step="1e-3")}'
+            '</ssd:DefaultExperiment></ssd:SystemStructureDescription>\n')
+    ssv = (f'<?xml version="1.0"?>\n<ssv:ParameterSet {NS} version="1.0" name="src"><ssv:Parameters>'
+           '<ssv:Parameter name="amplitude"><ssv:Real value="40"/></ssv:Parameter>'
+           '<ssv:Parameter name="frequency"><ssv:Real value="0.5"/></ssv:Parameter>'
+           '</ssv:Parameters></ssv:ParameterSet>\n')
+    system = package(tmp_path, "pythonfmu", {"SystemStructure.ssd": text, "resources/src.ssv": ssv},
+                     {"resources/Sine.fmu": tmp_path / "Sine.fmu", "resources/GlueDosingPlant.fmu": PLANT})
+    a = run_csv(tmp_path, system, "--set", "experiment.coupling=jacobi")
+    reference = write(tmp_path, f"""
+[experiment]
+stop_time = 2.0
+step = 1e-3
+[fmus.plant]
+path = "{PLANT}"
+[sources]
+"plant.u" = {{ type = "sine", amplitude = 40.0, frequency = 0.5 }}
+[record]
+variables = ["plant.y"]
+""", "sine.toml")
+    b = run_csv(tmp_path, reference)
+    assert np.array_equal(a["time"], b["time"]) and np.max(np.abs(b["plant.y"])) > 0.1
+    assert np.max(np.abs(a["plant.y"] - b["plant.y"])) <= 1e-12 * np.max(np.abs(b["plant.y"]))
