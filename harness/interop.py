@@ -147,8 +147,28 @@ def run_ecos_ssp(ssp: Path, step: float, n_steps: int, record: list[str],
     return result
 
 
+def run_harness_ssp(ssp: Path, step: float, stop: float, output: str) -> tuple[float, float]:
+    """The harness itself on the .ssp file (Jacobi, like the three tools): (stop time, output there)."""
+    from .fmu import Pool
+    from .master import run
+    from .scenario import load
+    sc = load(ssp, [f"experiment.step={step!r}", f"experiment.stop_time={stop!r}", "experiment.coupling=jacobi"])[0]
+    sc.record = [output]
+    pool = Pool()
+    try:
+        r = run(sc, pool)
+    finally:
+        pool.close()
+    return float(r.time[-1]), float(r.columns[output][-1])
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split()) or type(e).__name__
+
+
 def main(argv: list[str] | None = None) -> None:
-    """`python -m harness.interop SSP`: the package's output at --stop in libcosim, ECOS and fmpy.ssp."""
+    """`python -m harness.interop SSP`: the package's output at --stop in the harness, libcosim, ECOS and
+    fmpy.ssp; a tool that cannot give it is reported with the reason (one line), the others still run."""
     import argparse
     from types import SimpleNamespace
     ap = argparse.ArgumentParser(prog="python -m harness.interop", description=main.__doc__)
@@ -160,15 +180,35 @@ def main(argv: list[str] | None = None) -> None:
     if not a.ssp.is_file():
         raise SystemExit(f"python -m harness.interop: no such SSP file: {a.ssp}")
     n = int(round(a.stop / a.step))
-    params = package_parameters(a.ssp)
-    t, lc = run_libcosim_ssp(a.ssp, a.step, a.stop, [a.output])
-    rows = [("libcosim from_ssp_file", float(t[-1]), float(lc[a.output][-1]))]
-    te, ec = run_ecos_ssp(a.ssp, a.step, n, [a.output], params.name)
-    rows.append((f"ECOS, set '{params.name}'", te, ec[a.output]))
-    fp = run_fmpy_ssp(a.ssp, SimpleNamespace(start_time=0.0, stop_time=a.stop, step=a.step))
-    rows.append(("fmpy.ssp, explicit set", float(fp["time"][-1] + a.step), float(fp[a.output][-1])))
-    for tool, when, value in rows:
+
+    def libcosim() -> tuple[float, float]:
+        t, lc = run_libcosim_ssp(a.ssp, a.step, a.stop, [a.output])
+        return float(t[-1]), float(lc[a.output][-1])
+
+    def ecos() -> tuple[float, float]:
+        te, ec = run_ecos_ssp(a.ssp, a.step, n, [a.output], package_parameters(a.ssp).name)
+        return te, ec[a.output]
+
+    def fmpy_ssp() -> tuple[float, float]:
+        fp = run_fmpy_ssp(a.ssp, SimpleNamespace(start_time=0.0, stop_time=a.stop, step=a.step))
+        if a.output not in (fp.dtype.names or ()):
+            raise ValueError(f"fmpy.ssp records only the system's connectors, and {a.output} is not one "
+                             f"(export with --expose {a.output})")
+        return float(fp["time"][-1] + a.step), float(fp[a.output][-1])
+
+    failed = 0
+    for tool, fn in (("harness (Jacobi)", lambda: run_harness_ssp(a.ssp, a.step, a.stop, a.output)),
+                     ("libcosim from_ssp_file", libcosim), ("ECOS, named set", ecos),
+                     ("fmpy.ssp, explicit set", fmpy_ssp)):
+        try:
+            when, value = fn()
+        except Exception as e:                          # report the tool's reason and go on with the others
+            print(f"{tool:<24} no value: {_one_line(e)}")
+            failed += 1
+            continue
         print(f"{tool:<24} t = {when:<20.15g} {a.output} = {value:.15g}")
+    if failed == 4:
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

@@ -339,3 +339,25 @@ variables = ["plant.y"]
     b = run_csv(tmp_path, reference)
     assert np.array_equal(a["time"], b["time"]) and np.max(np.abs(b["plant.y"])) > 0.1
     assert np.max(np.abs(a["plant.y"] - b["plant.y"])) <= 1e-12 * np.max(np.abs(b["plant.y"]))
+
+
+@pytest.mark.interop
+def test_interop_reports_each_tool_on_a_single_fmu_package(tmp_path):
+    """`python -m harness.interop` on the SSP of a one-FMU scenario: fmpy.ssp cannot give plant.y (it is not
+    a connector) and says so in one line; the harness, libcosim and ECOS give y(1) of u = 5."""
+    import subprocess
+    import sys
+    pytest.importorskip("libcosimpy")
+    pytest.importorskip("ecospy")
+    scenario = write(tmp_path, f'name = "single"\n[experiment]\nstop_time = 1.0\nstep = 1e-3\n[fmus.plant]\n'
+                     f'path = "{PLANT}"\n[sources]\n"plant.u" = {{ type = "constant", value = 5.0 }}\n', "single.toml")
+    assert cli("ssp", str(scenario), "--out", str(tmp_path / "single.ssp")).returncode == 0
+    p = subprocess.run([sys.executable, "-m", "harness.interop", str(tmp_path / "single.ssp"), "--stop", "1",
+                        "--step", "1e-3"], capture_output=True, text=True, cwd=ROOT)
+    assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
+    lines = p.stdout.strip().splitlines()
+    assert len(lines) == 4
+    assert lines[3].startswith("fmpy.ssp") and "no value" in lines[3] and "--expose plant.y" in lines[3]
+    values = [float(line.rsplit("=", 1)[1]) for line in lines[:3]]
+    reference = run_csv(tmp_path, scenario)["plant.y"][-1]
+    assert reference > 0.01 and values == pytest.approx([reference] * 3, rel=1e-12)
