@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from fmpy.util import read_csv
+from fmpy.validation import validate_fmu
 
 from fmuutil import FMU_DIR, ROOT
 from harness.errors import ScenarioError
@@ -30,7 +31,10 @@ G, E, H0 = 9.81, 0.7, 1.0
 def balls(tmp_path_factory) -> dict[int, Path]:
     """The bouncing ball as ME-only FMUs, FMI 2.0 and 3.0, built from tests/me_fmus."""
     out = tmp_path_factory.mktemp("balls")
-    return {v: me_fmu.build(v, out) for v in (2, 3)}
+    fmus = {v: me_fmu.build(v, out) for v in (2, 3)}
+    for fmu in fmus.values():
+        assert validate_fmu(str(fmu)) == []
+    return fmus
 
 
 class _pool:
@@ -170,15 +174,17 @@ def test_plant_through_cvode_matches_co_simulation_within_its_tolerance():
         assert np.max(np.abs(a.columns[k] - b.columns[k])) <= 1e-5 * scale, k
 
 
-def test_an_me_only_fmu_runs_through_harness_run(tmp_path, balls):
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_me_only_fmu_runs_through_harness_run(tmp_path, balls, version):
     scenario = write(tmp_path, f"""
 name = "ball"
 [experiment]
 stop_time = 1.5
 step = 0.01
 [fmus.ball]
-path = "{balls[2]}"
+path = "{balls[version]}"
 integrator = {{ method = "cvode", tolerance = 1e-9 }}
+parameters = {{ e = 0.7 }}
 [record]
 variables = ["ball.h", "ball.v", "ball.bounces"]
 """)
@@ -210,3 +216,24 @@ def test_interface_errors_are_one_line(tmp_path, balls):
     with _pool() as pool, pytest.raises(ScenarioError, match="Python loop only"):
         sc = _one_fmu(balls[2], {}, ["m.h"], stop=0.1, H=0.01)
         run(sc, pool, engine="native")
+
+
+def test_an_me_instance_reused_from_the_pool_repeats_its_run(balls):
+    """The pool resets an ME instance between runs (fmi2Reset, integrator and event state cleared)."""
+    sc = _one_fmu(balls[2], {}, ["ball.h", "ball.v", "ball.bounces"], stop=2.0, H=0.01)
+    sc.fmus = {"ball": FmuSpec("ball", balls[2], {"e": 0.7})}
+    with _pool() as pool:
+        a, b = run(sc, pool), run(sc, pool)
+    assert a.columns["ball.bounces"][-1] == 4
+    for k in a.columns:
+        assert np.array_equal(a.columns[k], b.columns[k]), k
+
+
+def test_a_model_error_in_me_is_one_line(tmp_path):
+    """The plant refuses its dead time in Model Exchange (plant.c): the run stops at initialization with the
+    FMU's message, in one line."""
+    s = write(tmp_path, f'[experiment]\nstop_time = 0.1\nstep = 1e-3\n[fmus.plant]\npath = "{FMU_DIR / "GlueDosingPlant.fmu"}"'
+              '\ninterface = "me"\nparameters = { dead_time = 0.05 }\n', "dead.toml")
+    p = cli("run", str(s), "--out", str(tmp_path / "o"), "--quiet")
+    assert p.returncode != 0 and "initialization failed" in p.stderr and "dead" in p.stderr, p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
