@@ -47,6 +47,20 @@ def _stubs(version: int, source: str) -> str:
     return f'#include "fmi{version}Functions.h"\n' + "\n".join(out) + "\n"
 
 
+def _common(rows: list[str]) -> str:
+    """Unit definitions, default experiment and model variables (the same in both FMI versions)."""
+    return ('''  <UnitDefinitions>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="1"/>
+  </UnitDefinitions>
+  <DefaultExperiment startTime="0" stopTime="2" stepSize="0.01"/>
+  <ModelVariables>
+''' + "\n".join(rows) + "\n  </ModelVariables>\n")
+
+
 def _model_description(version: int) -> str:
     if version == 3:
         rows = []
@@ -64,18 +78,7 @@ def _model_description(version: int) -> str:
 <fmiModelDescription fmiVersion="3.0" modelName="BouncingBall" instantiationToken="{GUID}"
   description="test-only bouncing ball" generationTool="tests/me_fmus/me_fmu.py">
   <ModelExchange modelIdentifier="BouncingBall" needsCompletedIntegratorStep="true"/>
-  <UnitDefinitions>
-    <Unit name="m"><BaseUnit m="1"/></Unit>
-    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
-    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-    <Unit name="1"/>
-  </UnitDefinitions>
-  <DefaultExperiment startTime="0" stopTime="2" stepSize="0.01"/>
-  <ModelVariables>
-{chr(10).join(rows)}
-  </ModelVariables>
-  <ModelStructure>
+{_common(rows)}  <ModelStructure>
     <Output valueReference="0"/>
     <Output valueReference="1"/>
     <Output valueReference="9"/>
@@ -105,18 +108,7 @@ def _model_description(version: int) -> str:
 <fmiModelDescription fmiVersion="2.0" modelName="BouncingBall" guid="{GUID}" description="test-only bouncing ball"
   generationTool="tests/me_fmus/me_fmu.py" numberOfEventIndicators="1" variableNamingConvention="structured">
   <ModelExchange modelIdentifier="BouncingBall"/>
-  <UnitDefinitions>
-    <Unit name="m"><BaseUnit m="1"/></Unit>
-    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
-    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-    <Unit name="1"/>
-  </UnitDefinitions>
-  <DefaultExperiment startTime="0" stopTime="2" stepSize="0.01"/>
-  <ModelVariables>
-{chr(10).join(rows)}
-  </ModelVariables>
-  <ModelStructure>
+{_common(rows)}  <ModelStructure>
     <Outputs>
       <Unknown index="1"/>
       <Unknown index="2"/>
