@@ -180,8 +180,9 @@ def test_ecos_form_separate_ssv_files_without_namespace_declarations(tmp_path):
 
 
 def test_omsimulator_form_units_mapping_system_bindings_and_model_exchange(tmp_path):
-    """OMSimulator: prefix="" bindings with ssv:Units, a .ssm mapping, a system-level binding of
-    'component.variable' names, the step in oms:FixedStepMaster, implementation="ModelExchange"."""
+    """OMSimulator: prefix="" bindings with ssv:Units, a .ssm mapping, a system-level binding of a bare set
+    with prefix="controller." (SSP: the prefix is prepended to its names), the step in oms:FixedStepMaster,
+    implementation="ModelExchange"."""
     units_set = ('<ssd:ParameterBindings><ssd:ParameterBinding prefix=""><ssd:ParameterValues>'
                  '<ssv:ParameterSet version="1.0" name="Parameter-Set"><ssv:Parameters>'
                  '<ssv:Parameter name="K_v"><ssv:Real value="0.7" unit="hHz"/></ssv:Parameter>'
@@ -196,9 +197,9 @@ def test_omsimulator_form_units_mapping_system_bindings_and_model_exchange(tmp_p
                 '<oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="1e-3" '
                 'absoluteTolerance="1e-6" relativeTolerance="1e-6"/></oms:SimulationInformation></oms:Annotations>'
                 '</ssc:Annotation></ssd:Annotations>')
-    system_binding = ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'
+    system_binding = ('<ssd:ParameterBindings><ssd:ParameterBinding prefix="controller."><ssd:ParameterValues>'
                       '<ssv:ParameterSet version="1.0" name="system"><ssv:Parameters>'
-                      '<ssv:Parameter name="controller.yd"><ssv:Real value="10"/></ssv:Parameter>'
+                      '<ssv:Parameter name="yd"><ssv:Real value="10"/></ssv:Parameter>'
                       '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
                       '</ssd:ParameterBindings>')
     body = components(units_set, mapped, plant_attrs='implementation="ModelExchange"')
@@ -237,6 +238,7 @@ BAD = [
      "a connection with a transformation (LinearTransformation) is not supported"),
     ('source="resources/Pid.fmu"', 'source="resources/Missing.fmu"',
      "ssd:Component 'controller': source 'resources/Missing.fmu' not found"),
+    ('source="resources/Pid.fmu"', 'source="../Pid.fmu"', "source '../Pid.fmu' is outside the .ssp package"),
     ('<ssd:Connection startElement="plant"', '<ssd:Connection startElement="plant" bogus="1"',
      "SystemStructure.ssd line"),
     ("</ssd:Elements>", "</ssd:Elements", "not well-formed XML"),

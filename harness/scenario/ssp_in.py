@@ -8,7 +8,8 @@ table of a scenario file (then checked by format.build like any scenario, and `-
 - connectors are checked against the FMU: variable exists, kind matches its causality, the ssc type
   matches its FMI type, a declared unit is its unit; connections between different units are refused;
 - parameter sets: ssd:ParameterBinding with a `source` (.ssv file) or inline ssd:ParameterValues, with an
-  optional `prefix`, on a component or on the system (names then 'component.variable'), applied in order;
+  optional `prefix` (prepended to the set's names), on a component or on the system (names then
+  'component.variable', e.g. a bare set with prefix "controller."), applied in order;
   a binding's ssd:ParameterMapping (a .ssm file or inline) renames entries (plain MappingEntry only);
   a value in another unit (ssc:Unit in the set or the SSD, or a display unit of the FMU) is converted;
 - the experiment: ssd:DefaultExperiment startTime/stopTime; the step from the OSP annotation
@@ -131,12 +132,15 @@ def _with_namespaces(data: bytes, parser: Any, path: Path, where: str) -> etree.
 
 
 def _resource(base: Path, source: str, where: str) -> Path:
-    """A file named by an SSP `source` attribute (a relative URI, or file:), relative to the SSD's folder."""
+    """A file named by an SSP `source` attribute (a relative URI, or file:), relative to the SSD's folder; in
+    an extracted .ssp archive it must stay inside the package."""
     uri = urlparse(source)
     if uri.scheme not in ("", "file") or uri.netloc:
         raise ScenarioError(f"{where}: source {source!r}: only files of the package are supported")
     rel = unquote(uri.path)
     p = Path(rel) if Path(rel).is_absolute() else base.joinpath(*PurePosixPath(rel).parts)
+    if base in _extracted.values() and base.resolve() not in p.resolve().parents:
+        raise ScenarioError(f"{where}: source {source!r} is outside the .ssp package")
     if not p.is_file():
         raise ScenarioError(f"{where}: source {source!r} not found")
     return p
@@ -264,12 +268,8 @@ def _bindings(owner: etree._Element, base: Path, where: str) -> list[tuple[str, 
             name = p.get("name")
             wp = f"{w} ssv:Parameter '{name}'"
             vtype, value, unit = _value(p, wp)
-            name = mapping.get(name, name)
-            if prefix:
-                if not name.startswith(prefix):
-                    continue                           # SSP: a prefixed binding applies to matching names only
-                name = name[len(prefix):]
-            out.append((name, vtype, value, unit, units, wp))
+            name = prefix + name                       # SSP: the prefix is prepended, then names are mapped
+            out.append((mapping.get(name, name), vtype, value, unit, units, wp))
     return out
 
 
@@ -406,7 +406,9 @@ def read(path: str | Path) -> tuple[dict, Path]:
         step = min(map(float, steps)) if steps else None
     if step is not None:
         experiment["step"] = step
-    name = re.sub(r"[^A-Za-z0-9_-]+", "_", root.get("name") or sys_name or path.stem).strip("_") or "ssp"
+    name = re.sub(r"[^A-Za-z0-9_-]+", "_", root.get("name") or sys_name or path.stem).strip("_")[:60] or "ssp"
+    if not re.match(r"[A-Za-z_]", name):
+        name = "ssp_" + name
     raw = {"name": name, "description": system.get("description") or "", "experiment": experiment,
            "fmus": fmus}
     if connections:
