@@ -237,3 +237,27 @@ def test_a_model_error_in_me_is_one_line(tmp_path):
     p = cli("run", str(s), "--out", str(tmp_path / "o"), "--quiet")
     assert p.returncode != 0 and "initialization failed" in p.stderr and "dead" in p.stderr, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_me_fmu_that_requests_termination_ends_its_step_like_a_cs_fmu(balls, version):
+    """terminateSimulation in the event update of the 2nd bounce: that doStep returns Discard (fmpy raises
+    it) and getBooleanStatus(fmi2Terminated) is true, at the bounce time; further steps are refused."""
+    from fmpy.fmi1 import FMICallException
+    pool = Pool()
+    try:
+        inst = pool.instance(balls[version], "ball", "me", {"method": "rk4", "step": 1e-3})
+        inst.fmu.setupExperiment(startTime=0.0, stopTime=2.0)
+        inst.set(max_bounces=2.0)
+        inst.fmu.enterInitializationMode()
+        inst.fmu.exitInitializationMode()
+        with pytest.raises(FMICallException) as e:
+            for n in range(200):
+                inst.fmu.doStep(n * 0.01, 0.01)
+        assert e.value.status == 2 and inst.fmu.getBooleanStatus(2)
+        assert inst.fmu.time == pytest.approx(analytic_bounces(2.0)[1], abs=1e-12)
+        assert "requested termination" in inst.last_error()
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(inst.fmu.time, 0.01)
+    finally:
+        pool.close()

@@ -5,7 +5,8 @@
  *   time event at t_kick (if > 0): v := v + dv_kick;
  *   step event: completedIntegratorStep asks for event mode when v has changed sign (apex), counted in apexes;
  *   event iteration: a bounce is counted in `bounces` in a second discrete-state update (the first one
- *   asks for it with newDiscreteStatesNeeded), so the count is right only if the importer iterates. */
+ *   asks for it with newDiscreteStatesNeeded), so the count is right only if the importer iterates;
+ *   termination: with max_bounces > 0 the FMU requests terminateSimulation at that bounce. */
 #include <stdlib.h>
 #include <string.h>
 #ifdef FMI3
@@ -24,7 +25,8 @@ typedef fmi2Component Comp;
 typedef fmi2Status Status;
 #endif
 
-enum { VR_H, VR_V, VR_DER_H, VR_DER_V, VR_G, VR_E, VR_T_KICK, VR_DV_KICK, VR_H0, VR_BOUNCES, VR_APEXES, VR_TIME, NV };
+enum { VR_H, VR_V, VR_DER_H, VR_DER_V, VR_G, VR_E, VR_T_KICK, VR_DV_KICK, VR_H0, VR_BOUNCES, VR_APEXES, VR_TIME,
+       VR_MAX_BOUNCES, NV };
 
 typedef struct {
     Real v[NV];
@@ -64,7 +66,9 @@ static Status set(Comp c, const unsigned *vr, size_t n, const Real *value)
 {
     Ball *b = c;
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] >= NV || vr[i] == VR_DER_H || vr[i] == VR_DER_V || vr[i] >= VR_BOUNCES) return ERR;
+        if (vr[i] >= NV || vr[i] == VR_DER_H || vr[i] == VR_DER_V || vr[i] == VR_BOUNCES || vr[i] == VR_APEXES ||
+            vr[i] == VR_TIME)
+            return ERR;
         b->v[vr[i]] = value[i];
     }
     return OK;
@@ -79,7 +83,7 @@ static void exit_init(Ball *b)
 }
 
 /* one discrete-state update; returns whether another one is needed */
-static int update(Ball *b, int *next_defined, Real *next_time)
+static int update(Ball *b, int *next_defined, Real *next_time, int *terminate)
 {
     int again = 0;
     if (b->pending) {                         /* second iteration of a bounce */
@@ -98,6 +102,7 @@ static int update(Ball *b, int *next_defined, Real *next_time)
     b->v_prev = b->v[VR_V];
     *next_defined = b->v[VR_T_KICK] > 0.0 && !b->kicked;
     *next_time = b->v[VR_T_KICK];
+    *terminate = b->v[VR_MAX_BOUNCES] > 0.0 && b->v[VR_BOUNCES] >= b->v[VR_MAX_BOUNCES];
     return again;
 }
 
@@ -149,10 +154,10 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needed, fmi3Boo
                                     fmi3Boolean *nominals, fmi3Boolean *values, fmi3Boolean *defined,
                                     fmi3Float64 *next)
 {
-    int d;
-    *needed = update(c, &d, next);
+    int d, t;
+    *needed = update(c, &d, next, &t);
     *defined = d;
-    *term = fmi3False;
+    *term = t;
     *nominals = fmi3False;
     *values = fmi3True;
     return OK;
@@ -241,10 +246,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 }
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
 {
-    int d;
-    info->newDiscreteStatesNeeded = update(c, &d, &info->nextEventTime);
+    int d, t;
+    info->newDiscreteStatesNeeded = update(c, &d, &info->nextEventTime, &t);
     info->nextEventTimeDefined = d;
-    info->terminateSimulation = fmi2False;
+    info->terminateSimulation = t;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = fmi2True;
     return OK;

@@ -27,6 +27,7 @@ VARIABLES = [
     ("bounces", 9, "output", "discrete", "calculated", None, "1", "bounces so far (counted in event iteration)"),
     ("apexes", 10, "output", "discrete", "calculated", None, "1", "apexes so far (found by step events)"),
     ("time", 11, "independent", "continuous", None, None, "s", "simulation time"),
+    ("max_bounces", 12, "parameter", "fixed", "exact", 0.0, "1", "request termination at this bounce (0: never)"),
 ]
 GUID = "{6b1f0a52-3c1e-4c5e-9b0a-bba11bba1100}"
 
