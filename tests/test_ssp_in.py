@@ -50,6 +50,16 @@ def test_our_export_round_trips_bit_for_bit(tmp_path):
         assert np.array_equal(a[k], b[k]), k
 
 
+def test_an_exported_interface_me_comes_back(tmp_path):
+    """interface = "me" is exported as implementation="ModelExchange" and read back as interface "me"."""
+    text = PAPER.read_text().replace('[fmus.plant]\n', '[fmus.plant]\ninterface = "me"\n', 1)
+    text = text.replace('path = "../build/fmus/', f'path = "{FMU_DIR}/')
+    scenario = write(tmp_path, text, "me.toml")
+    assert cli("ssp", str(scenario), "--out", str(tmp_path / "me.ssp")).returncode == 0
+    sc = load(tmp_path / "me.ssp")[0]
+    assert sc.fmus["plant"].interface == "me" and sc.fmus["controller"].interface is None
+
+
 PLANT_PID = f"""
 name = "plant_pid"
 [experiment]

@@ -93,8 +93,10 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
     sysel = ET.SubElement(root, _q(SSD, "System"), {"name": system})
     elements = ET.SubElement(sysel, _q(SSD, "Elements"))
     for index, (inst, spec) in enumerate(sc.fmus.items()):
-        comp = ET.SubElement(elements, _q(SSD, "Component"), {
-            "name": inst, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{spec.path.name}"})
+        attrs = {"name": inst, "type": "application/x-fmu-sharedlibrary", "source": f"resources/{spec.path.name}"}
+        if spec.interface is not None:                      # interface = "me" / "cs" of the scenario
+            attrs["implementation"] = {"me": "ModelExchange", "cs": "CoSimulation"}[spec.interface]
+        comp = ET.SubElement(elements, _q(SSD, "Component"), attrs)
         if used[inst]:
             conns = ET.SubElement(comp, _q(SSD, "Connectors"))
             for var, causality in used[inst].items():
