@@ -75,8 +75,19 @@ def me_rows(pool: Pool) -> list[tuple[str, float, float]]:
     n = sc.n_steps
     fmpy_us = _best(lambda: _fmpy_simulate_me(stop, step, rtol)) / n * 1e6
     harness_us = _best(lambda: _harness(sc, pool, "python")) / n * 1e6
+
+    def whole() -> float:                     # like simulate_fmu's call: extract, instantiate, initialize, step
+        t0 = time.perf_counter()
+        fresh = Pool()
+        try:
+            master.run(sc, fresh, engine="python")
+        finally:
+            fresh.close()
+        return time.perf_counter() - t0
+    whole_us = _best(whole) / n * 1e6
     return [("plant ME, CVode rtol 1e-5, H = 1e-3 s: fmpy simulate_fmu (whole call)", fmpy_us, 1.0),
-            ("plant ME, same: harness stepping (x fmpy; target <= 1.2)", harness_us, harness_us / fmpy_us)]
+            ("plant ME, same: harness stepping (x fmpy; target <= 1.2)", harness_us, harness_us / fmpy_us),
+            ("plant ME, same: harness whole run (fresh pool: extract .. free)", whole_us, whole_us / fmpy_us)]
 
 
 def _libcosim(sc: scenario.Scenario) -> float | None:
