@@ -261,3 +261,20 @@ def test_an_me_fmu_that_requests_termination_ends_its_step_like_a_cs_fmu(balls, 
             inst.fmu.doStep(inst.fmu.time, 0.01)
     finally:
         pool.close()
+
+
+def test_me_with_cvode_follows_fmpy_simulate_fmu_on_the_same_fmu():
+    """Another importer: fmpy.simulate_fmu integrates the plant's ME interface with the same CVode and
+    tolerance and maximum step, stopping at the same output points: the same trajectory to rounding."""
+    from fmpy import simulate_fmu
+    path = FMU_DIR / "GlueDosingPlant.fmu"
+    ref = simulate_fmu(str(path), stop_time=2.0, output_interval=1e-3, relative_tolerance=1e-8,
+                       start_values={"u": 98.0}, output=["y", "x2"], fmi_type="ModelExchange", solver="CVode")
+    sc = _one_fmu(path, {"m.u": {"type": "constant", "value": 98.0}}, ["m.y", "m.x2"], stop=2.0, H=1e-3)
+    sc.fmus["m"].interface, sc.fmus["m"].integrator = "me", {"method": "cvode", "tolerance": 1e-8}
+    with _pool() as pool:
+        r = run(sc, pool)
+    assert np.allclose(r.time, ref["time"], rtol=0, atol=1e-12)
+    for ours, theirs in (("m.y", "y"), ("m.x2", "x2")):
+        scale = np.max(np.abs(ref[theirs]))
+        assert scale > 1 and np.max(np.abs(r.columns[ours] - ref[theirs])) <= 1e-12 * scale, ours
