@@ -15,7 +15,6 @@ from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
 from fmuutil import FMU_DIR, ROOT
-from harness.errors import ScenarioError
 from harness.fmu import Pool
 from harness.master import run
 from harness.scenario import FmuSpec, Scenario, load
@@ -73,7 +72,7 @@ def ball_run(path: Path, integrator: dict, stop: float = 2.0, H: float = 0.01, *
     """The ball stepped by the master's adapter as the master steps it: (events, final bounces, apexes)."""
     pool = Pool()
     try:
-        inst = pool.instance(path, "ball", "me", integrator)
+        inst = pool.instance(path, "ball", "me", integrator=integrator)
         inst.fmu.setupExperiment(startTime=0.0, stopTime=stop)
         inst.set(**params)
         inst.fmu.enterInitializationMode()
@@ -201,8 +200,8 @@ variables = ["ball.h", "ball.v", "ball.bounces"]
 
 
 def test_interface_errors_are_one_line(tmp_path, balls):
-    for table, message in [('interface = "cs"', "BouncingBall has no FMI 2.0 Co-Simulation interface (use "
-                                                  "interface = \"me\")"),
+    for table, message in [('interface = "cs"', "BouncingBall2.fmu has no Co-Simulation interface (a Model "
+                                                  "Exchange-only FMU needs interface = \"me\")"),
                            ('integrator = { method = "rk4" }', 'method "rk4" needs a step'),
                            ('interface = "me"\nintegrator = { method = "euler" }', "unknown method 'euler'")]:
         s = write(tmp_path, f'[experiment]\nstop_time = 1.0\nstep = 0.1\n[fmus.ball]\npath = "{balls[2]}"\n{table}\n',
@@ -213,9 +212,9 @@ def test_interface_errors_are_one_line(tmp_path, balls):
               'integrator = { method = "cvode" }\n', "cs.toml")
     p = cli("check", str(s))
     assert p.returncode != 0 and 'only used with interface = "me"' in p.stderr, p.stderr
-    with _pool() as pool, pytest.raises(ScenarioError, match="Python loop only"):
+    with _pool() as pool:                        # ME instances always run in the Python loop
         sc = _one_fmu(balls[2], {}, ["m.h"], stop=0.1, H=0.01)
-        run(sc, pool, engine="native")
+        assert run(sc, pool, engine="native").engine == "python"
 
 
 def test_an_me_instance_reused_from_the_pool_repeats_its_run(balls):
@@ -246,7 +245,7 @@ def test_an_me_fmu_that_requests_termination_ends_its_step_like_a_cs_fmu(balls, 
     from fmpy.fmi1 import FMICallException
     pool = Pool()
     try:
-        inst = pool.instance(balls[version], "ball", "me", {"method": "rk4", "step": 1e-3})
+        inst = pool.instance(balls[version], "ball", "me", integrator={"method": "rk4", "step": 1e-3})
         inst.fmu.setupExperiment(startTime=0.0, stopTime=2.0)
         inst.set(max_bounces=2.0)
         inst.fmu.enterInitializationMode()
@@ -254,7 +253,7 @@ def test_an_me_fmu_that_requests_termination_ends_its_step_like_a_cs_fmu(balls, 
         with pytest.raises(FMICallException) as e:
             for n in range(200):
                 inst.fmu.doStep(n * 0.01, 0.01)
-        assert e.value.status == 2 and inst.fmu.getBooleanStatus(2)
+        assert e.value.status == 2 and inst.fmu.getBooleanStatus(3)          # fmi2Terminated
         assert inst.fmu.time == pytest.approx(analytic_bounces(2.0)[1], abs=1e-12)
         assert "requested termination" in inst.last_error()
         with pytest.raises(FMICallException):

@@ -10,14 +10,17 @@ from fmpy.fmi3 import FMU3Model, fmi3LogMessageCallback
 from fmpy import calloc, free
 
 from ..fmu import Instance, Unpacked
-from .slave import _FMI3, MeSlave
+from .slave import MeSlave
 
 DEFAULT_METHOD = "cvode"
 
 
 class MeInstance(Instance):
     """One ME instance (FMI 2.0 or 3.0) with its own logger, integrated by `method` ('cvode' or 'rk4';
-    `step` for rk4, `tolerance` relative for cvode)."""
+    `step` for rk4, `tolerance` relative for cvode). Its `fmu` has the FMI 2.0 API for both versions
+    (fmi3 = False: harness.types maps the FMI 3.0 type names onto it)."""
+
+    fmi3 = False
 
     def __init__(self, unpacked: Unpacked, name: str, method: str = DEFAULT_METHOD, step: float | None = None,
                  tolerance: float | None = None, logging_on: bool = False):
@@ -51,22 +54,6 @@ class MeInstance(Instance):
 
         self.fmu: Any = MeSlave(model, self.md, method, step, tolerance, note)
         self.used = False
-
-    def _fmi2_type(self, name: str) -> str:
-        t = self.vars[name].type
-        return next((k for k, v in _FMI3.items() if v == t), t) if self.md.fmiVersion.startswith("3") else t
-
-    def set(self, **values: Any) -> None:
-        """Set variables by name (FMI 2.0 types, or FMI 3.0 Float64/Int32/Boolean/String)."""
-        for name, value in values.items():
-            t = self._fmi2_type(name)
-            convert = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[t]
-            setter = getattr(self.fmu, "set" + t)
-            self.call(f"setting {name} = {value!r}", setter, [self.vr(name)], [convert(value)])
-
-    def get(self, name: str) -> Any:
-        t = self._fmi2_type(name)
-        return self.call(f"reading {name}", getattr(self.fmu, "get" + t), [self.vr(name)])[0]
 
     def raw(self, function: str, *args: Any) -> int:
         raise NotImplementedError(f"{self.name}: a Model Exchange instance has no Co-Simulation function "

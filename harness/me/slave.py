@@ -24,7 +24,7 @@ from fmpy.fmi1 import FMICallException
 from . import solvers
 from .model import MeModel
 
-FMI2_TERMINATED = 2            # fmi2StatusKind fmi2Terminated
+FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED = 2, 3          # fmi2StatusKind
 MAX_EVENTS_PER_STEP = 10_000   # events in one communication step before the step is refused (a chattering model)
 _FMI3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
@@ -41,6 +41,7 @@ class MeSlave:
         self.tolerance = tolerance if tolerance is not None else (
             float(exp.tolerance) if exp is not None and exp.tolerance is not None else 1e-5)  # as fmpy
         self._inputs = {v.valueReference for v in md.modelVariables if v.causality == "input"}
+        self._vr_types = {v.valueReference: v.type for v in md.modelVariables}
         self._clear()
 
     def _clear(self) -> None:
@@ -84,11 +85,19 @@ class MeSlave:
             self._fail("fmi2ExitInitializationMode", str(e))
 
     # -- values -----------------------------------------------------------------------------------
-    def _setter(self, fmi2_type: str) -> Callable:
-        return getattr(self.fmu, "set" + (_FMI3[fmi2_type] if self.fmi3 else fmi2_type))
+    def _type(self, fmi2_type: str, vr: Any) -> str:
+        """The fmpy type name of a call: the FMI 2.0 one, or for FMI 3.0 the declared type of the (first) value
+        reference (an Enumeration is read and set as Int64)."""
+        if not self.fmi3:
+            return fmi2_type
+        t = self._vr_types.get(vr[0], _FMI3[fmi2_type]) if len(vr) else _FMI3[fmi2_type]
+        return "Int64" if t == "Enumeration" else t
 
-    def _getter(self, fmi2_type: str) -> Callable:
-        return getattr(self.fmu, "get" + (_FMI3[fmi2_type] if self.fmi3 else fmi2_type))
+    def _setter(self, fmi2_type: str, vr: Any) -> Callable:
+        return getattr(self.fmu, "set" + self._type(fmi2_type, vr))
+
+    def _getter(self, fmi2_type: str, vr: Any) -> Callable:
+        return getattr(self.fmu, "get" + self._type(fmi2_type, vr))
 
     def _set(self, fmi2_type: str, vr: Any, values: Any) -> None:
         if self.integrator is not None and len(vr) == 1 and vr[0] in self._inputs:
@@ -101,7 +110,7 @@ class MeSlave:
         elif self.integrator is not None:
             self._held.clear()
             self._restart = True
-        self._setter(fmi2_type)(vr, values)
+        self._setter(fmi2_type, vr)(vr, values)
 
     def setReal(self, vr: Any, values: Any) -> None:
         self._set("Real", vr, values)
@@ -116,16 +125,16 @@ class MeSlave:
         self._set("String", vr, values)
 
     def getReal(self, vr: Any) -> list:
-        return self._getter("Real")(vr)
+        return self._getter("Real", vr)(vr)
 
     def getInteger(self, vr: Any) -> list:
-        return self._getter("Integer")(vr)
+        return self._getter("Integer", vr)(vr)
 
     def getBoolean(self, vr: Any) -> list:
-        return self._getter("Boolean")(vr)
+        return self._getter("Boolean", vr)(vr)
 
     def getString(self, vr: Any) -> list:
-        return self._getter("String")(vr)
+        return self._getter("String", vr)(vr)
 
     # -- stepping ---------------------------------------------------------------------------------
     def _fail(self, function: str, message: str, status: int = 3) -> None:
@@ -190,7 +199,9 @@ class MeSlave:
         return self.terminated
 
     def getRealStatus(self, kind: int) -> float:
-        """fmi2LastSuccessfulTime (kind 2): the time the FMU has reached."""
+        """fmi2LastSuccessfulTime: the time the FMU has reached."""
+        if kind != FMI2_LAST_SUCCESSFUL_TIME:
+            self._fail("fmi2GetRealStatus", f"status kind {kind} not available", status=2)
         return self.time
 
     # -- the end ----------------------------------------------------------------------------------
