@@ -249,7 +249,8 @@ def test_simulate_one_fmu_like_fmpy_simulate(fmus, tmp_path):
     assert np.max(np.abs(ours["x"] - ref["x"][:8])) < 1e-12
     assert list(ours["label"][1:]) == [f"p{k}" for k in range(1, 8)]
     me = cli("simulate", str(fmus["Echo"]), "--interface", "me")
-    assert me.returncode == 2 and len(me.stderr.strip().splitlines()) == 1 and 'interface = "me"' in me.stderr
+    assert me.returncode == 2 and len(me.stderr.strip().splitlines()) == 1
+    assert "Echo.fmu has no Model Exchange interface" in me.stderr              # pythonfmu builds CS only
 
 
 def test_integer_and_boolean_systems_run_in_the_native_loop_as_in_the_python_loop(fmus, tmp_path):

@@ -277,3 +277,12 @@ def test_me_with_cvode_follows_fmpy_simulate_fmu_on_the_same_fmu():
     for ours, theirs in (("m.y", "y"), ("m.x2", "x2")):
         scale = np.max(np.abs(ref[theirs]))
         assert scale > 1 and np.max(np.abs(r.columns[ours] - ref[theirs])) <= 1e-12 * scale, ours
+
+
+def test_harness_simulate_runs_an_me_only_fmu(tmp_path, balls):
+    """`harness simulate` on the ME-only ball (its DefaultExperiment: 2 s): four bounces, as analytic."""
+    out = tmp_path / "ball.csv"
+    p = cli("simulate", str(balls[3]), "--output", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    r = read_csv(str(out))
+    assert r["time"][-1] == 2.0 and r["bounces"][-1] == len(analytic_bounces(2.0)) == 4
