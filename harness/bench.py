@@ -48,6 +48,48 @@ def _fmpy_simulate(stop: float, step: float) -> float:
     return time.perf_counter() - t0
 
 
+def _plant_me(stop: float, step: float, rtol: float) -> scenario.Scenario:
+    """The plant alone through its Model Exchange interface, integrated by the master with CVode."""
+    sc = copy.deepcopy(_plant_alone(stop, step))
+    sc.name = "plant_me"
+    sc.fmus["plant"].interface = "me"
+    sc.fmus["plant"].integrator = {"method": "cvode", "tolerance": rtol}
+    return sc
+
+
+def _fmpy_simulate_me(stop: float, step: float, rtol: float) -> float:
+    """fmpy.simulate_fmu on the plant's ME interface with CVode, same tolerance, input and output interval."""
+    from fmpy import simulate_fmu
+    fmu = str(ROOT / "build" / "fmus" / "GlueDosingPlant.fmu")
+    t0 = time.perf_counter()
+    simulate_fmu(fmu, stop_time=stop, output_interval=step, relative_tolerance=rtol, start_values={"u": 98.0},
+                 output=["y"], fmi_type="ModelExchange", solver="CVode")
+    return time.perf_counter() - t0
+
+
+def me_rows(pool: Pool) -> list[tuple[str, float, float]]:
+    """The plant through ME: the harness (CVode, Python loop) against fmpy.simulate_fmu with CVode; the
+    ratio column is harness / fmpy (target <= 1.2)."""
+    stop, step, rtol = 2.0, 1e-3, 1e-5
+    sc = _plant_me(stop, step, rtol)
+    n = sc.n_steps
+    fmpy_us = _best(lambda: _fmpy_simulate_me(stop, step, rtol)) / n * 1e6
+    harness_us = _best(lambda: _harness(sc, pool, "python")) / n * 1e6
+
+    def whole() -> float:                     # like simulate_fmu's call: extract, instantiate, initialize, step
+        t0 = time.perf_counter()
+        fresh = Pool()
+        try:
+            master.run(sc, fresh, engine="python")
+        finally:
+            fresh.close()
+        return time.perf_counter() - t0
+    whole_us = _best(whole) / n * 1e6
+    return [("plant ME, CVode rtol 1e-5, H = 1e-3 s: fmpy simulate_fmu (whole call)", fmpy_us, 1.0),
+            ("plant ME, same: harness stepping (x fmpy; target <= 1.2)", harness_us, harness_us / fmpy_us),
+            ("plant ME, same: harness whole run (fresh pool: extract .. free)", whole_us, whole_us / fmpy_us)]
+
+
 def _libcosim(sc: scenario.Scenario) -> float | None:
     try:
         from .interop import run_libcosim
@@ -173,6 +215,7 @@ def main() -> None:
         rows += [("plant alone: compute", p_compute, 1.0), ("plant alone: harness", p_harness, p_harness / p_compute),
                  ("plant alone: fmpy simulate_fmu", p_fmpy, p_fmpy / p_compute)]
         rows += mixed_types()
+        me = me_rows(pool)
     finally:
         pool.close()
     print(f"{'measurement':<74} {'us/step':>10} {'x compute':>10}")
@@ -184,6 +227,9 @@ def main() -> None:
     print(f"\n{'run in a child process (crash isolation of harness run, sweeps, tune)':<74} {'s':>10}")
     print(f"{'start-up of a child (once per harness run, once per sweep worker)':<74} {start:10.4f}")
     print(f"{'one job round trip (per sweep run, beyond the run itself)':<74} {job:10.6f}")
+    print(f"\n{'Model Exchange':<74} {'us/step':>10} {'x fmpy':>10}")
+    for name, us, ratio in me:
+        print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
     print(f"\n{'sweep':<74} {'value':>10} {'ratio':>10}")
     for name, value, ratio in sweep_scaling():
         print(f"{name:<74} {value:10.4f} {ratio:10.2f}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 from ctypes import c_void_p
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -260,20 +261,22 @@ class Pool:
 
     def __init__(self) -> None:
         self._unpacked: dict[Path, Unpacked] = {}
-        self._instances: dict[tuple[Path, str, str, str], Instance] = {}
+        self._instances: dict[tuple[Path, str, str, str, tuple], Instance] = {}
 
     def unpacked(self, path: Path) -> Unpacked:
         if path not in self._unpacked:
             self._unpacked[path] = Unpacked(path)
         return self._unpacked[path]
 
-    def instance(self, path: Path, name: str, interface: str | None = None, isolation: str = "none") -> Instance:
+    def instance(self, path: Path, name: str, interface: str | None = None, isolation: str = "none",
+                 integrator: dict | None = None) -> Instance:
         """A fresh-state instance: new, or an earlier one after fmi2Reset; interface 'me' through the Model
-        Exchange adapter (check_interface; None: CS if the FMU has it); isolation 'process': a Co-Simulation
-        instance in a process of its own (harness.isolation.remote)."""
+        Exchange adapter (check_interface; None: CS if the FMU has it), integrated by `integrator` (method,
+        step, tolerance: harness.me); isolation 'process': a Co-Simulation instance in a process of its own
+        (harness.isolation.remote)."""
         un = self.unpacked(path)
         interface = interface_of(un, interface)
-        key = (path, name, interface, isolation)
+        key = (path, name, interface, isolation, tuple(sorted((integrator or {}).items())))
         inst = self._instances.get(key)
         if any(i.fatal for (p, *_), i in self._instances.items() if p == path):
             raise FmuError(f"{path.name}: an earlier call returned fmiFatal; no FMU of it may be called again "
@@ -287,7 +290,8 @@ class Pool:
                 from .isolation.remote import RemoteInstance
                 make = RemoteInstance
             else:
-                make = Instance if interface == "cs" else _me_adapter(un, str(path))
+                make = (Instance if interface == "cs"
+                        else partial(_me_adapter(un, str(path)), **(integrator or {})))
             inst = self._instances[key] = make(un, name)
         elif inst.used:
             inst.log.clear()

@@ -35,9 +35,10 @@ from fmpy.fmi2 import FMU2Slave
 
 from . import loops, types
 from .errors import FmuError, RunError, ScenarioError
-from .fmu import FATAL, FMI2_DISCARD, Instance, Pool, check_interface
+from .fmu import FATAL, FMI2_DISCARD, Instance, Pool, check_interface, interface_of
 from .isolation import record as call_record
 from .limits import check_record_size
+from .me import check_integrator
 from .scenario import Scenario, split_name
 from .signals import Signal, make_source
 
@@ -110,6 +111,8 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
     where = str(sc.source_file or sc.name)
     for inst_name, spec in sc.fmus.items():                      # FMU exists, is readable, has the interface
         check_interface(pool.unpacked(spec.path), spec.interface, f"{where} [fmus.{inst_name}]")
+        check_integrator(spec.integrator, interface_of(pool.unpacked(spec.path), spec.interface),
+                         f"{where} [fmus.{inst_name}.integrator]")
     names = list(sc.fmus)
     index = {n: i for i, n in enumerate(names)}
 
@@ -178,7 +181,8 @@ def resolve(sc: Scenario, pool: Pool) -> Wiring:
                 raise ScenarioError(f"{where} [fmus.{n}.parameters]: {n}.{p} is a {v.causality} variable "
                                     "without a start value and cannot be set")
             _check_type(n, v, value, f"{where} [fmus.{n}.parameters]")
-    instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface, sc.fmus[n].isolation) for n in names]
+    instances = [pool.instance(sc.fmus[n].path, n, sc.fmus[n].interface, sc.fmus[n].isolation,
+                               sc.fmus[n].integrator) for n in names]
     found = loops.find([tuple(c.split(" -> ")) for c in conn_names],
                        {n: pool.unpacked(sc.fmus[n].path).md for n in names})
     return Wiring(names, instances, conns, sources, record, rec, conn_types, conn_names, source_types, rec_types,
@@ -439,7 +443,8 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
     times = sc.start_time + np.minimum(np.arange(n_rows) * every, N) * sc.step
     if engine == "native" and not w.native_types:
         engine = "python"                          # the typed Python loop runs Strings and FMI 3.0
-    rec = np.full((n_rows, len(w.rec)), np.nan, dtype=np.float64 if w.native_types else object)
+    real_rec = w.native_types or all(t == "Real" for t in w.rec_types)      # e.g. an ME FMU of Real variables
+    rec = np.full((n_rows, len(w.rec)), np.nan, dtype=np.float64 if real_rec else object)
     loop = native.Loop(w, sc, rec) if engine == "native" else None
     start = time.perf_counter()
     timed = deadline is not None or progress

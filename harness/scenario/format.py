@@ -30,6 +30,7 @@ class FmuSpec:
     parameters: dict[str, Any] = field(default_factory=dict)
     interface: str | None = None                # 'cs' or 'me' (the Model Exchange adapter); None: CS if it has it
     isolation: str = "none"                     # 'process': the instance runs in a process of its own (docs/isolation.md)
+    integrator: dict[str, Any] = field(default_factory=dict)   # ME: method ('cvode'/'rk4'), step, tolerance
 
 
 @dataclass
@@ -107,7 +108,14 @@ def deep_merge(base: dict, override: dict) -> dict:
 
 
 def load_raw(path: Path) -> dict:
-    """Read a scenario file as a TOML table, checked against the scenario schema (keys and names)."""
+    """Read a scenario file as a TOML table (an SSP system: the table ssp_in reads from it; a TOML file with
+    `system = "x.ssp"`: that system's table with the file's tables merged in, arrays replaced), checked
+    against the scenario schema (keys and names)."""
+    from . import ssp_in
+    if ssp_in.is_ssp(path):
+        raw = ssp_in.read(path)[0]
+        validate(raw, str(path))
+        return raw
     try:
         with open(path, "rb") as f:
             raw = tomllib.load(f)
@@ -119,6 +127,14 @@ def load_raw(path: Path) -> dict:
         raise ScenarioError(f"{path}: not a TOML file (not UTF-8 text)") from None
     except OSError as e:
         raise ScenarioError(f"{path}: {e.strerror}") from None
+    if "system" in raw:                           # a scenario on an SSP system: the file's tables merged in
+        if not isinstance(raw["system"], str):
+            raise ScenarioError(f"{path}: 'system' must be the path of an .ssp or .ssd file")
+        system = Path(path).parent / raw["system"]
+        if not ssp_in.is_ssp(system):
+            raise ScenarioError(f"{path}: system {raw['system']!r} is not an SSP system (.ssp, .ssd or a folder "
+                                "with SystemStructure.ssd)")
+        raw = deep_merge(ssp_in.read(system)[0], raw)
     validate(raw, str(path))
     return raw
 
@@ -194,7 +210,7 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
         if isolation not in ISOLATION:
             raise ScenarioError(f"{wf}: isolation must be one of {', '.join(ISOLATION)}, not {isolation!r}")
         fmus[inst] = FmuSpec(inst, (base_dir / spec["path"]).resolve(), dict(params), spec.get("interface"),
-                             isolation)
+                             isolation, dict(_table(spec, "integrator", wf)))
 
     w = f"{where} [experiment]"
     exp = _default_experiment(fmus, _table(raw, "experiment", where), w)
