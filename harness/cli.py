@@ -12,7 +12,8 @@ from .files import staged_dir
 from .fmu import Pool, read_description
 from .master import RunResult, resolve, run
 from .results.outputs import compute_metrics, table, write_json, write_run, write_text
-from .scenario import Scenario, check_name, load, load_raw
+from .preflight import prepare
+from .scenario import Scenario, check_name, load, load_raw, variants
 
 EPILOG = """examples:
   python -m harness run scenarios/paper_step.toml --out results/paper_step
@@ -32,11 +33,30 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _scenarios(files: list[str], overrides: list[str]) -> list[Scenario]:
-    """Every run of the scenario files, with distinct names."""
+def _load_chosen(f: str, a: argparse.Namespace, several: bool) -> list[Scenario]:
+    """The chosen runs of one scenario file. --variant: with one file, each name must be one of its variants;
+    with several, a file with variants must have one of the names (a file without variants is its one run)."""
+    chosen = list(getattr(a, "variant", None) or [])
+    if chosen and several:
+        raw = load_raw(Path(f))
+        if "variants" not in raw:
+            return load(f, _overrides(a))
+        names = [n for n, _ in variants(raw, f)]
+        chosen = [c for c in chosen if c in names]
+        if not chosen:
+            raise ScenarioError(f"--variant: {f} has none of the chosen variants (its variants: {', '.join(names)})")
+    return load(f, _overrides(a), chosen or None)
+
+
+def _scenarios(files: list[str], a: argparse.Namespace) -> list[Scenario]:
+    """Every chosen run of the scenario files (_load_chosen), with distinct names; with several files, each
+    --variant name must be a variant of one of them."""
     out = []
     for f in files:
-        out += load(f, overrides)
+        out += _load_chosen(f, a, len(files) > 1)
+    missing = [c for c in getattr(a, "variant", None) or [] if c not in {s.variant for s in out}]
+    if missing and len(files) > 1:
+        raise ScenarioError(f"--variant {missing[0]}: no variant of that name in {', '.join(files)}")
     names = [s.name for s in out]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
@@ -59,10 +79,13 @@ def _run_dir(out: Path, name: str) -> Path:
     return d
 
 
-def _run_all(scs: list[Scenario], engine: str, quiet: bool) -> list[tuple[RunResult, dict]]:
-    """Run every scenario (nothing is written if one fails) and compute its metrics."""
+def _run_all(scs: list[Scenario], a: argparse.Namespace) -> list[tuple[RunResult, dict]]:
+    """Check every run as `check` does (nothing steps if one is refused), run them (nothing is written if one
+    fails) and compute their metrics."""
+    engine, quiet = a.engine, a.quiet
     pool = Pool()
     try:
+        prepare(scs, a.set, a.scale, pool, quiet)
         results = []
         for sc in scs:
             r = run(sc, pool, engine=engine, progress=not quiet)
@@ -93,35 +116,33 @@ def _write_all(out: Path, results: list[tuple[RunResult, dict]], plots: bool, su
 def _run_into(out: str, scs: list[Scenario], a: argparse.Namespace, subdirs: bool) -> None:
     """Run, then write into a staged folder renamed to `out` when complete (locked against a second run)."""
     with staged_dir(Path(out), force=a.force) as tmp:
-        results = _run_all(scs, a.engine, a.quiet)
+        results = _run_all(scs, a)
         md = _write_all(tmp, results, not a.no_plots, subdirs)
     print(md, end="")
 
 
 def cmd_run(a: argparse.Namespace) -> None:
     """harness run: one scenario file (all its variants) into --out."""
-    scs = load(a.scenario, _overrides(a))
+    scs = _scenarios([a.scenario], a)
     _run_into(a.out, scs, a, subdirs=len(scs) > 1)
 
 
 def cmd_compare(a: argparse.Namespace) -> None:
     """harness compare: several scenario files, one folder per run plus the comparison."""
-    _run_into(a.out, _scenarios(a.scenarios, _overrides(a)), a, subdirs=True)
+    _run_into(a.out, _scenarios(a.scenarios, a), a, subdirs=True)
 
 
-def _check_one(path: str, overrides: list[str]) -> int:
-    """Validate one scenario file completely (no run); returns its number of runs."""
-    from .limits import check_record_size
+def _check_one(path: str, a: argparse.Namespace) -> int:
+    """Refuse what `run` would refuse before its first step (preflight), plus the [sweep] table; returns the
+    number of chosen runs."""
     raw = load_raw(Path(path))
-    scs = load(path, overrides)
+    scs = _load_chosen(path, a, len(a.scenarios) > 1)
     if "sweep" in raw:
         from .sweep.definition import parse
         parse(raw["sweep"], path)
     pool = Pool()
     try:
-        for sc in scs:
-            w = resolve(sc, pool)
-            check_record_size(sc, len(w.rec))
+        prepare(scs, a.set, a.scale, pool, a.quiet)
     finally:
         pool.close()
     return len(scs)
@@ -133,7 +154,7 @@ def cmd_check(a: argparse.Namespace) -> None:
     failed = 0
     for f in a.scenarios:
         try:
-            n = _check_one(f, _overrides(a))
+            n = _check_one(f, a)
         except HarnessError as e:
             if len(a.scenarios) == 1:
                 raise
@@ -159,11 +180,20 @@ def cmd_info(a: argparse.Namespace) -> None:
 
 
 def _one(a: argparse.Namespace, what: str) -> Scenario:
-    scs = load(a.scenario, a.set)
+    """The one run an export holds (--variant chooses it), checked as `run` checks it, --scale applied."""
+    if a.variant and len(a.variant) > 1:
+        raise ScenarioError(f"--variant: {what} holds one system; give one --variant, not {len(a.variant)}")
+    scs = load(a.scenario, a.set, a.variant)
     if len(scs) != 1:
-        raise ScenarioError(f"{a.scenario}: has {len(scs)} variants; {what} holds one system")
+        raise ScenarioError(f"{a.scenario}: has variants {', '.join(s.name for s in scs)}; {what} holds one "
+                            "system: choose one with --variant")
     if a.name is not None:
         check_name(a.name, "--name")
+    pool = Pool()
+    try:
+        prepare(scs, a.set, a.scale, pool, a.quiet)
+    finally:
+        pool.close()
     return scs[0]
 
 
@@ -211,7 +241,12 @@ def cmd_tune(a: argparse.Namespace) -> None:
 
 
 SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
-            "experiment.stop_time=2); VALUE in TOML syntax; repeatable, applied after the variants")
+            "experiment.stop_time=2) of the chosen variants; VALUE in TOML syntax; repeatable, applied after "
+            "the variants; a value more than 10x from the FMU's start value (or of the other sign) is warned about")
+SCALE_HELP = ("multiply a Real parameter's value (the scenario's, after --set; else the FMU's start value) by "
+              "FACTOR, as --box of tune does: --scale plant.K_b=0.85 is a pump 15 %% weaker; repeatable")
+VARIANT_HELP = ("only this variant of the scenario (repeatable; default: all for run/compare/check, and "
+                "required for ssp/container when the scenario has several)")
 
 
 def _count(minimum: int):
@@ -245,17 +280,22 @@ def _parser() -> _Parser:
                    help="print the harness version and exit")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser, metavar="COMMAND",
                            help="what to do (python -m harness COMMAND --help for its options)")
-    common = _Parser(add_help=False)
+    choice = _Parser(add_help=False)                 # which runs, and what the command line changes in them
+    choice.add_argument("--variant", action="append", metavar="NAME",
+                        help=VARIANT_HELP)
+    choice.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
+    choice.add_argument("--scale", action="append", default=[], metavar="INSTANCE.PARAM=FACTOR", help=SCALE_HELP)
+    choice.add_argument("--quiet", action="store_true",
+                        help="no progress display, no warning for a --set value far from the start value")
+    common = _Parser(add_help=False, parents=[choice])
     common.add_argument("--out", required=True, metavar="DIR",
                         help="output folder; must not exist or be empty (see --force); written complete or not at all")
     common.add_argument("--force", action="store_true", help="replace a non-empty output folder")
-    common.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     common.add_argument("--engine", choices=("auto", "native", "python"), default="auto",
                         help="stepping loop: native C loop (default when built) or the Python reference loop")
     common.add_argument("--max-record-bytes", type=_byte_count, metavar="N",
                         help="refuse a run whose recording exceeds N bytes (default 2 GiB; "
                              "same as --set experiment.max_record_bytes=N)")
-    common.add_argument("--quiet", action="store_true", help="no progress display")
     common.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     r = sub.add_parser("run", parents=[common], help="run a scenario (all its variants)")
     r.add_argument("scenario", help="scenario file (.toml)")
@@ -263,27 +303,26 @@ def _parser() -> _Parser:
     c = sub.add_parser("compare", parents=[common], help="run several scenarios, write a table and an overlay")
     c.add_argument("scenarios", nargs="+", metavar="scenario", help="scenario files (.toml)")
     c.set_defaults(fn=cmd_compare)
-    k = sub.add_parser("check", help="validate scenarios (schema, names, FMUs, variables, sizes) without running")
+    k = sub.add_parser("check", parents=[choice],
+                       help="refuse what run would refuse before its first step, without running")
     k.add_argument("scenarios", nargs="+", metavar="scenario", help="scenario files (.toml)")
-    k.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     k.add_argument("--max-record-bytes", type=_byte_count, metavar="N", help="limit of a run's recording in bytes")
     k.set_defaults(fn=cmd_check)
     i = sub.add_parser("info", help="print the variables of an FMU (read from the archive, not extracted)")
     i.add_argument("fmu", help="the .fmu file")
     i.set_defaults(fn=cmd_info)
-    s = sub.add_parser("ssp", help="export a scenario as an SSP 1.0 package")
-    s.add_argument("scenario", help="scenario file (.toml) without variants")
+    s = sub.add_parser("ssp", parents=[choice], help="export a scenario (one variant) as an SSP 1.0 package")
+    s.add_argument("scenario", help="scenario file (.toml); one with variants needs --variant")
     s.add_argument("--out", required=True, help="the .ssp file to write")
     s.add_argument("--name", help="system name (default: the scenario name)")
     s.add_argument("--expose", action="append", default=[], metavar="INSTANCE.OUTPUT",
                    help="an unconnected output to expose as a connector, repeatable")
-    s.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     s.set_defaults(fn=cmd_ssp)
-    b = sub.add_parser("container", help="build the scenario's closed loop as one FMU (fmpy container)")
-    b.add_argument("scenario", help="scenario file (.toml) without variants")
+    b = sub.add_parser("container", parents=[choice],
+                       help="build the scenario's (one variant's) closed loop as one FMU (fmpy container)")
+    b.add_argument("scenario", help="scenario file (.toml); one with variants needs --variant")
     b.add_argument("--out", required=True, help="the .fmu file to write")
     b.add_argument("--name", help="model name (default: the scenario name)")
-    b.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     b.set_defaults(fn=cmd_container)
     w = sub.add_parser("sweep", help="run a [sweep] of a scenario on Dask (local cluster by default)")
     w.add_argument("scenario", help="scenario file (.toml) with a [sweep] table")

@@ -14,12 +14,14 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
 
 from . import archives
 from .errors import FmuError, ScenarioError
+from .suggest import hint, path_hint
 
 
 def read_description(path: Path) -> Any:
     """The model description of the FMU `path`, read from the checked archive without extracting it."""
     if not path.is_file():
-        raise ScenarioError(f"{path}: " + ("is a folder, not an .fmu file" if path.is_dir() else "FMU file not found"))
+        raise ScenarioError(f"{path}: " + ("is a folder, not an .fmu file" if path.is_dir() else
+                                           f"FMU file not found{path_hint(path)}"))
     infos = {i.filename: i for i in archives.check_archive(path)}
     md_info = infos.get("modelDescription.xml")
     if md_info is None:
@@ -50,7 +52,8 @@ class Unpacked:
         try:
             return self.variables[name]
         except KeyError:
-            raise ScenarioError(f"{where}: {self.md.modelName} has no variable '{name}'") from None
+            raise ScenarioError(f"{where}: {self.md.modelName} has no variable '{name}'"
+                                f"{hint(name, self.variables)}") from None
 
     @property
     def dir(self) -> str:

@@ -349,3 +349,18 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
     for inst in w.instances:
         inst.call("fmi2Terminate", inst.fmu.terminate)
     return RunResult(sc.name, sc, times, {q: rec[:, k] for k, q in enumerate(w.record)}, wall, engine)
+
+
+def check_parameter(inst: str, var: Any, value: Any, where: str) -> None:
+    """The check resolve() applies to a [parameters] value (its FMI type), for callers that blame another
+    source (a command-line option)."""
+    _check_type(inst, var, value, where)
+
+
+def initialize(sc: Scenario, w: Wiring) -> None:
+    """What run() does before its first step (setupExperiment, parameters, initialization mode); an FMU that
+    refuses raises RunError as in run()."""
+    try:
+        _initialize(sc, w)
+    except FmuError as e:
+        raise RunError(f"{sc.name}: initialization failed: {e}") from None

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError
+from ..suggest import path_hint
 from .schema import check_name, schema, validate
 
 COUPLINGS = tuple(schema()["$defs"]["experiment"]["properties"]["coupling"]["enum"])
@@ -55,6 +56,7 @@ class Scenario:
     on_divergence: str = "error"
     source_file: Path | None = None
     max_record_bytes: int = MAX_RECORD_BYTES
+    variant: str | None = None            # the variant's name, for a file with [[variants]]
 
     @property
     def n_steps(self) -> int:
@@ -107,7 +109,7 @@ def load_raw(path: Path) -> dict:
         with open(path, "rb") as f:
             raw = tomllib.load(f)
     except FileNotFoundError:
-        raise ScenarioError(f"{path}: scenario file not found") from None
+        raise ScenarioError(f"{path}: scenario file not found{path_hint(path)}") from None
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: invalid TOML: {e}") from None
     except UnicodeDecodeError:

@@ -1,4 +1,6 @@
-"""Command-line overrides of a scenario: `--set instance.param=value` and `--set experiment.key=value`."""
+"""Command-line overrides of a scenario: `--set instance.param=value` and `--set experiment.key=value` (applied
+to the raw table of each chosen variant), and the value a parameter has in a scenario (what `--scale`,
+sweep axes and tuner boxes multiply)."""
 from __future__ import annotations
 
 import copy
@@ -6,6 +8,7 @@ import tomllib
 from typing import Any
 
 from ..errors import ScenarioError
+from ..suggest import hint
 from .format import split_name
 from .schema import experiment_keys, unknown_message
 
@@ -18,24 +21,46 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def apply_overrides(raw: dict, overrides: list[str]) -> dict:
-    """Apply 'instance.param=value' and 'experiment.key=value' overrides to a raw scenario table."""
+def split_override(item: str, option: str) -> tuple[str, str, str]:
+    """'plant.K_b=0.85' -> ('plant', 'K_b', '0.85'); a ScenarioError naming `option` if malformed."""
+    if "=" not in item:
+        raise ScenarioError(f"{option} {item}: expected instance.param=value"
+                            + (" or experiment.key=value" if option == "--set" else ""))
+    key, text = item.split("=", 1)
+    inst, param = split_name(key.strip(), f"{option} {item}")
+    return inst, param, text.strip()
+
+
+def apply_overrides(raw: dict, overrides: list[str], label: str = "") -> dict:
+    """Apply 'instance.param=value' and 'experiment.key=value' overrides to a raw scenario table; `label`
+    (' (variant NAME)') goes into the errors."""
     out = copy.deepcopy(raw)
     for item in overrides:
-        if "=" not in item:
-            raise ScenarioError(f"--set {item}: expected instance.param=value or experiment.key=value")
-        key, text = item.split("=", 1)
-        inst, param = split_name(key.strip(), f"--set {item}")
-        value = parse_value(text.strip())
+        inst, param, text = split_override(item, "--set")
+        value = parse_value(text)
         if inst == "experiment":                  # an instance cannot be named so (the schema refuses it)
             keys = experiment_keys()
             if param not in keys:
-                raise ScenarioError(unknown_message(f"--set {item}", "experiment key", param, keys))
+                raise ScenarioError(unknown_message(f"--set {item}{label}", "experiment key", param, keys))
             out.setdefault("experiment", {})[param] = value
             continue
         fmus = out.get("fmus", {})
         if inst not in fmus:
-            raise ScenarioError(f"--set {item}: no FMU instance named '{inst}' (instances: "
-                                f"{', '.join(fmus) or 'none'}; or experiment.KEY)")
+            raise ScenarioError(f"--set {item}{label}: no FMU instance named '{inst}'{hint(inst, fmus)} "
+                                f"(instances: {', '.join(fmus) or 'none'}; or experiment.KEY)")
         fmus[inst].setdefault("parameters", {})[param] = value
     return out
+
+
+def parameter_value(sc: Any, pool: Any, qualified: str, where: str) -> float | None:
+    """The value 'instance.parameter' has in the scenario `sc` (else the FMU's start value, None if it has
+    none), the FMUs read from `pool` (a harness.fmu.Pool); a ScenarioError starting with `where` if it names
+    no parameter of an instance."""
+    inst, var = qualified.split(".", 1) if "." in qualified else (qualified, "")
+    if inst not in sc.fmus:
+        raise ScenarioError(f"{where}: no FMU instance named '{inst}'{hint(inst, sc.fmus)}")
+    v = pool.unpacked(sc.fmus[inst].path).variable(var, where)
+    if v.causality != "parameter":
+        raise ScenarioError(f"{where} is a {v.causality} variable, not a parameter")
+    value = sc.fmus[inst].parameters.get(var, v.start)
+    return None if value is None else float(value)

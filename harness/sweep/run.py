@@ -21,6 +21,7 @@ from ..errors import RunError, ScenarioError
 from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
+from ..scenario.overrides import parameter_value
 from .cluster import connect, one_line
 from .definition import SweepDef, parse
 from .journal import Journal, claim_dir, lock_dir, read_journal, repair_journal
@@ -52,19 +53,6 @@ def prepare(path: Path, overrides: list[str], variant: str | None = None
     for name, blob in sorted(fmus.values()):
         digest.update(name.encode() + hashlib.sha256(blob).digest())
     return table, sweep, fmus, digest.hexdigest()
-
-
-def parameter_value(sc: Any, pool: Pool, qualified: str, where: str) -> float | None:
-    """The value 'instance.parameter' has in the scenario (else the FMU's start value, None if it has none);
-    a ScenarioError starting with `where` if it names no parameter of an instance."""
-    inst, var = qualified.split(".", 1) if "." in qualified else (qualified, "")
-    if inst not in sc.fmus:
-        raise ScenarioError(f"{where}: no FMU instance named '{inst}'")
-    v = pool.unpacked(sc.fmus[inst].path).variable(var, where)
-    if v.causality != "parameter":
-        raise ScenarioError(f"{where} is a {v.causality} variable, not a parameter")
-    value = sc.fmus[inst].parameters.get(var, v.start)
-    return None if value is None else float(value)
 
 
 def native_library() -> bytes | None:

@@ -14,7 +14,8 @@ from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.cluster import connect
-from ..sweep.run import native_library as natives, parameter_value
+from ..scenario.overrides import parameter_value
+from ..sweep.run import native_library as natives
 from ..sweep.worker import payload, run_batch, warm_up
 from . import journal, output
 from .cost import FAILED, score
