@@ -52,9 +52,18 @@ def error_metrics(t: np.ndarray, y: np.ndarray, yd: np.ndarray, tail: float = 2.
     }
 
 
-def effort_metrics(u: np.ndarray) -> dict[str, float]:
-    """Peak |u| and total variation of u."""
-    return {"peak_u": float(np.max(np.abs(u))), "tv_u": float(np.sum(np.abs(np.diff(u))))}
+SETTLED_WINDOW = 10.0   # s: the actuator metrics of the settled loop look at the last this many seconds
+
+
+def effort_metrics(t: np.ndarray, u: np.ndarray, window: float = SETTLED_WINDOW) -> dict[str, float]:
+    """Peak |u|, total variation of u, and what the actuator does in the settled loop, over the last `window`
+    seconds (the whole record if shorter): `u_sd_settled`, the standard deviation of u, and
+    `u_travel_settled`, the total variation of u per second (how far the actuator moves, e.g. chattering)."""
+    last = t >= t[-1] - window
+    tail, span = u[last], float(t[-1] - t[last][0]) if last.any() else 0.0
+    travel = float(np.sum(np.abs(np.diff(tail))) / span) if span > 0 else float("nan")
+    return {"peak_u": float(np.max(np.abs(u))), "tv_u": float(np.sum(np.abs(np.diff(u)))),
+            "u_sd_settled": float(np.std(tail)), "u_travel_settled": travel}
 
 
 def observer_metrics(t: np.ndarray, true: dict[str, np.ndarray], est: dict[str, np.ndarray],
@@ -82,7 +91,8 @@ def metric_units(metrics: dict, output: str = "", control: str = "", estimates: 
     y = output or "1"
     units = {"rise_time": "s", "settling_time": "s", "diverged_at": "s", "overshoot": "%",
              "sse": y, "offset": y, "iae": _product(y, "s"), "ise": _product(_square(y), "s"),
-             "itae": _product(y, "s²"), "peak_u": control or "1", "tv_u": control or "1"}
+             "itae": _product(y, "s²"), "peak_u": control or "1", "tv_u": control or "1",
+             "u_sd_settled": control or "1", "u_travel_settled": f"{control}/s" if control else "1/s"}
     for key, unit in (estimates or {}).items():
         units[f"hgo_rms_{key}"] = unit or "1"
     return {k: units[k] for k in metrics if k in units}

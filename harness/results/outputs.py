@@ -14,7 +14,7 @@ from ..master import RunResult
 from .metrics import effort_metrics, error_metrics, observer_metrics, step_metrics
 
 METRIC_KEYS = ("rise_time", "settling_time", "overshoot", "sse", "offset", "iae", "ise", "itae", "peak_u",
-               "tv_u", "hgo_rms_x2", "hgo_rms_x3", "diverged_at")
+               "tv_u", "u_sd_settled", "u_travel_settled", "hgo_rms_x2", "hgo_rms_x3", "diverged_at")
 
 
 def _column(r: RunResult, role: str) -> np.ndarray | None:
@@ -61,13 +61,13 @@ def compute_metrics(r: RunResult) -> dict[str, Any]:
         if len(per_edge) > 1:
             m["edges"] = per_edge
     if u is not None:
-        m.update(effort_metrics(u))
+        m.update(effort_metrics(t, u))
     true = {k: r.columns[v] for k, v in r.scenario.metrics.get("true_states", {}).items() if v in r.columns}
     est = {k: r.columns[v] for k, v in r.scenario.metrics.get("estimates", {}).items() if v in r.columns}
     m.update(observer_metrics(t, true, est))
     if "diverged_at" in r.meta:
         m["diverged_at"] = r.meta["diverged_at"]
-        for k in ("rise_time", "settling_time", "overshoot", "sse", "offset"):
+        for k in ("rise_time", "settling_time", "overshoot", "sse", "offset", "u_sd_settled", "u_travel_settled"):
             m[k] = float("nan")                  # not reached: the run diverged
     return m
 

@@ -5,7 +5,8 @@ with its description ("plant.y - Glue flow h (eq. 10) [L/min]"). Y-limits are ro
 percentile of the values after the first 0.1 s (plus the reference), so the HGO peaking at t = 0 (eq. 21,
 h_i = alpha_i / eps^i) or a diverged run does not squeeze the rest to a flat line; what the limits clip is
 shown in a zoom panel on the start (HGO, filters, surfaces), a diverged run is cut where it leaves the limits
-and marked. A short transient gets a zoom panel beside the full run.
+and marked. A short transient gets a zoom panel beside the full run; tracking.png starts at 0 and marks the
+2 % band and the settling time; control.png is linear with the limits marked and a settled-window zoom.
 """
 from __future__ import annotations
 
@@ -20,8 +21,8 @@ import numpy as np  # noqa: E402
 
 from ..files import write_atomic  # noqa: E402
 from ..master import RunResult  # noqa: E402
-from .metrics import step_metrics  # noqa: E402
-from .variables import Variable, axis_label, label, of_scenario  # noqa: E402
+from .metrics import SETTLED_WINDOW, effort_metrics, step_metrics  # noqa: E402
+from .variables import Variable, axis_label, label, model_description, of_scenario  # noqa: E402
 
 SKIP = 0.1            # s: left out of the y-limits (observer peaking at t = 0)
 ZOOM_SHARE = 0.2      # a transient shorter than this share of the run gets a zoom panel
@@ -54,6 +55,16 @@ def robust_limits(t_list: list[np.ndarray], y_list: list[np.ndarray], skip: floa
     if span <= 1e-12 * max(1.0, abs(hi)):
         span = max(abs(hi) * 0.1, 1e-9)
     return lo - pad * span, hi + pad * span
+
+
+def from_zero(lim: tuple[float, float] | None, head: float = 0.05) -> tuple[float, float] | None:
+    """Limits widened to include 0, with `head` of the span added beyond the far end (the 2 % band and a
+    reference at the top stay visible)."""
+    if lim is None:
+        return None
+    lo, hi = min(0.0, lim[0]), max(0.0, lim[1])
+    span = hi - lo
+    return (lo - head * span if lo < 0 and hi <= 0 else lo, hi + head * span if hi > 0 else hi)
 
 
 def _cut(t: np.ndarray, y: np.ndarray, lim: tuple[float, float] | None) -> int:
@@ -119,14 +130,7 @@ def plot_run(out: Path, r: RunResult) -> None:
     if y is not None and ref is not None and len(t):
         _tracking(out, r, t, y, ref, info, div)
     if u is not None and len(t):
-        fig, a = plt.subplots(figsize=(8, 3.5))
-        _draw(a, t, u, None, div, label=label(m["control"], info))
-        a.set_yscale("symlog", linthresh=100)
-        a.set_ylabel(axis_label("u (symlog)", [m["control"]], info))
-        a.set_xlabel("time [s]")
-        a.legend(fontsize=8)
-        a.set_title(f"{r.name}: control signal")
-        save_figure(fig, out / "control.png")
+        _control(out, r, t, u, info, div)
     true, est = m.get("true_states", {}), m.get("estimates", {})
     hgo = [(true[k], est[k]) for k in true if k in est and true[k] in c and est[k] in c]
     filters = [(p, q) for p, q in m.get("filters", []) if p in c and q in c]
@@ -137,6 +141,74 @@ def plot_run(out: Path, r: RunResult) -> None:
             (surfaces, "surfaces.png", "dynamic surfaces (eqs. 23, 28, 33)", "surface")):
         if groups and len(t):
             _panels(out / fname, r, groups, info, f"{r.name}: {title}", what, div)
+
+
+def control_limits(r: RunResult) -> tuple[float, float] | None:
+    """(u_min, u_max) of the control instance when its limit_u is on (the scenario's values, else the FMU's
+    start values), else None."""
+    name = r.scenario.metrics.get("control", "")
+    inst = name.split(".", 1)[0]
+    spec = r.scenario.fmus.get(inst)
+    if spec is None:
+        return None
+    try:
+        starts = {v.name: v.start for v in model_description(spec.path).modelVariables}
+    except Exception:                              # noqa: BLE001 - no limits drawn for an unreadable FMU
+        return None
+    value = {k: spec.parameters.get(k, starts.get(k)) for k in ("limit_u", "u_min", "u_max")}
+    if str(value["limit_u"]).lower() not in ("true", "1") or value["u_min"] is None or value["u_max"] is None:
+        return None
+    return float(value["u_min"]), float(value["u_max"])
+
+
+def _control(out: Path, r: RunResult, t, u, info: dict[str, Variable], div: float | None) -> None:
+    """control.png: u on a linear axis with the controller's limits marked (left; robust limits, the start
+    peak clipped), and the settled window (the last SETTLED_WINDOW s, the window of u_sd_settled and
+    u_travel_settled) on its own scale (right)."""
+    name = r.scenario.metrics["control"]
+    limits = control_limits(r)
+    window = t >= t[-1] - SETTLED_WINDOW
+    fig, (a, z) = plt.subplots(1, 2, figsize=(11, 3.8), gridspec_kw={"width_ratios": [3, 1.6]})
+    lim = robust_limits([t], [u])
+    if limits is not None and lim is not None:
+        lim = (min(lim[0], limits[0] - 0.05 * (limits[1] - limits[0])),
+               max(lim[1], limits[1] + 0.05 * (limits[1] - limits[0])))
+    _draw(a, t, u, lim, div, label=label(name, info), lw=0.8)
+    zlim = robust_limits([t[window]], [u[window]], skip=0.0, q=(0, 100))
+    z.plot(t[window], u[window], lw=0.8)
+    if limits is not None:
+        for k, v in enumerate(limits):
+            a.axhline(v, color="r", ls="--", lw=1, label="u limits (limit_u)" if k == 0 else None)
+            if zlim is not None and zlim[0] <= v <= zlim[1]:
+                z.axhline(v, color="r", ls="--", lw=1)
+    _limit(a, lim)
+    _limit(z, zlim)
+    clipped = lim is not None and float(np.nanmax(np.abs(u))) > max(map(abs, lim))
+    a.set_ylabel(axis_label("u", [name], info))
+    a.set_xlabel("time [s]")
+    a.legend(fontsize=8, title="start clipped (peak %.3g)" % float(np.nanmax(np.abs(u))) if clipped else None,
+             title_fontsize=7)
+    a.set_title(f"{r.name}: control signal")
+    e = effort_metrics(t, u)
+    z.set_title(f"settled window (last {SETTLED_WINDOW:g} s)\nsd {e['u_sd_settled']:.3g}, "
+                f"travel {e['u_travel_settled']:.3g}/s", fontsize=9)
+    z.set_xlabel("time [s]")
+    z.set_ylabel(axis_label("u", [name], info))
+    save_figure(fig, out / "control.png")
+
+
+def _settling_marks(a, t, y, ref, info_label: bool) -> None:
+    """The 2 % band around the first reference level and the settling time of the first step."""
+    k = int(np.nonzero(ref != ref[0])[0][0]) if (ref != ref[0]).any() else len(t)
+    final, step = float(ref[0]), float(ref[0]) - float(y[0])
+    if step == 0 or k < 2:
+        return
+    a.axhspan(final - 0.02 * abs(step), final + 0.02 * abs(step), color="g", alpha=0.15, lw=0,
+              label="2 % band" if info_label else None)
+    settle = step_metrics(t[:k], y[:k], float(y[0]), final)["settling_time"]
+    if math.isfinite(settle):
+        a.axvline(t[0] + settle, color="g", ls=":", lw=1.2,
+                  label=f"settled at {settle:.3g} s" if info_label else None)
 
 
 def _tracking(out: Path, r: RunResult, t, y, ref, info: dict[str, Variable], div: float | None) -> None:
@@ -153,10 +225,13 @@ def _tracking(out: Path, r: RunResult, t, y, ref, info: dict[str, Variable], div
         lim = robust_limits([t[tame], t], [y[tame], ref], skip=0.0, q=(0, 100))
         elim = robust_limits([t[tame]], [err[tame]], skip=0.0, q=(0, 100)) if tame.any() else \
             robust_limits([t], [err])
+    lim = from_zero(lim)                         # the flow from 0: the whole rise is visible
     for j in range(cols):
         a, b = axes[0, j], axes[1, j]
-        a.plot(t, ref, "k--", lw=1, label=label(m["reference"], info))
         _draw(a, t, y, lim, div, label=label(m["output"], info))
+        a.plot(t, ref, "k--", lw=1, label=label(m["reference"], info), zorder=5)
+        if div is None:
+            _settling_marks(a, t, y, ref, j == 0)
         _draw(b, t, err, elim, div)
         a.set_ylabel(axis_label("glue flow", [m["output"], m["reference"]], info))
         b.set_ylabel(axis_label("tracking error", [m["output"]], info))
@@ -169,7 +244,8 @@ def _tracking(out: Path, r: RunResult, t, y, ref, info: dict[str, Variable], div
         else:
             zoom = t <= end
             a.set_xlim(t[0], end)
-            _limit(a, robust_limits([t[zoom]] * 2, [y[zoom], ref[zoom]], skip=0.0))
+            zl = robust_limits([t[zoom]] * 2, [y[zoom], ref[zoom]], skip=0.0)
+            _limit(a, from_zero(zl))
             _limit(b, robust_limits([t[zoom]], [err[zoom]], skip=0.0))
             a.set_title("first transient (zoom)")
     save_figure(fig, out / "tracking.png")
@@ -202,6 +278,16 @@ def _panels(path: Path, r: RunResult, groups: list[tuple[str, ...]], info: dict[
     save_figure(fig, path)
 
 
+STYLES = ("-", "--", "-.", ":")
+
+
+def overlay_style(i: int) -> dict:
+    """Line style of the i-th run of an overlay: colour, dash pattern and width all differ, so that curves
+    lying on each other stay distinguishable (wider solid lines below narrower dashed ones)."""
+    return {"color": f"C{i % 10}", "ls": STYLES[i % len(STYLES)], "lw": max(0.8, 2.4 - 0.4 * i),
+            "zorder": 2 + i}
+
+
 def plot_overlay(path: Path, runs: list[RunResult]) -> None:
     """Flow of every run on one axis (with the first run's reference) and the tracking error below; limits
     from the runs that did not diverge, diverged runs cut and marked."""
@@ -214,14 +300,16 @@ def plot_overlay(path: Path, runs: list[RunResult]) -> None:
     errs = [(r, ref - y) for r, y, ref in drawn if ref is not None]
     elim = robust_limits([r.time for r, e in errs if _diverged_at(r) is None] or [r.time for r, _ in errs],
                          [e for r, e in errs if _diverged_at(r) is None] or [e for _, e in errs])
+    lim, elim = from_zero(lim), from_zero(elim)
     info: dict[str, Variable] = {}
     for i, (r, y, ref) in enumerate(drawn):
         info = info or of_scenario(r.scenario)
-        if i == 0 and ref is not None:
-            a.plot(r.time, ref, "k--", lw=1, label="reference")
-        _draw(a, r.time, y, lim, _diverged_at(r), label=r.name)
-    for r, e in errs:
-        _draw(b, r.time, e, elim, _diverged_at(r))
+        if i == 0 and ref is not None:                        # on top of every run
+            a.plot(r.time, ref, color="k", ls=(0, (6, 3)), lw=1.0, label="reference", zorder=10)
+        _draw(a, r.time, y, lim, _diverged_at(r), label=r.name, **overlay_style(i))
+    for i, (r, e) in enumerate(errs):
+        _draw(b, r.time, e, elim, _diverged_at(r), **overlay_style(i))
+    b.axhline(0.0, color="k", lw=0.6, zorder=10)
     _limit(a, lim)
     _limit(b, elim)
     outputs = [r.scenario.metrics["output"] for r, _, _ in drawn]

@@ -16,7 +16,7 @@ from .variables import fmu_table
 
 STYLE = """body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}
-th{background:#eee}td:first-child,th:first-child{text-align:left}img{max-width:100%;border:1px solid #ddd}
+th{background:#eee;overflow-wrap:anywhere}td:first-child,th:first-child{text-align:left}img{max-width:100%;border:1px solid #ddd}
 pre{background:#f6f6f6;padding:.6em;overflow-x:auto;font-size:90%}h2{border-bottom:1px solid #ccc}
 .wide{overflow-x:auto}"""
 _BARE = re.compile(r"^[A-Za-z0-9_-]+$")
@@ -113,15 +113,16 @@ def image(path: Path) -> str:
 
 
 def metrics_table(runs: list[tuple[str, dict[str, Any]]]) -> str:
-    """Metrics of several runs with units (from each metrics' "units"), and the per-edge step metrics."""
+    """Metrics of several runs with units (from each metrics' "units"): one row per metric, one column per
+    run (so the table fits the page however many metrics there are), and the per-edge step metrics."""
     from .outputs import METRIC_KEYS
     keys = [k for k in METRIC_KEYS if any(k in m for _, m in runs)]
     units: dict[str, str] = {}
     for _, m in runs:
         for k, u in m.get("units", {}).items():
             units.setdefault(k, u)
-    out = html_table(["run"] + [f"{k} [{units[k]}]" if units.get(k) else k for k in keys],
-                     [[name] + [m.get(k) for k in keys] for name, m in runs])
+    out = html_table(["metric"] + [name for name, _ in runs],          # one column per run: fits any width
+                     [[f"{k} [{units[k]}]" if units.get(k) else k] + [m.get(k) for _, m in runs] for k in keys])
     edge_rows = [[name, i, e.get("time"), e.get("from"), e.get("to"), e.get("rise_time"), e.get("settling_time"),
                   e.get("overshoot")] for name, m in runs for i, e in enumerate(m.get("edges", []), 1)]
     if edge_rows:

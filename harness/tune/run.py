@@ -23,7 +23,8 @@ from .spec import TuneSpec
 from .variant import select_variant
 
 RUN_TIMEOUT = 60.0      # seconds per run (a stuck run becomes a 'timeout' row, i.e. a failed candidate)
-KEPT_METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u", "rise_time", "iae", "tv_u")
+KEPT_METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u", "rise_time", "iae", "tv_u",
+                "u_sd_settled", "u_travel_settled")
 
 
 class _Budget(Exception):
