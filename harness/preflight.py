@@ -74,8 +74,9 @@ def check_sets(sc: Scenario, sets: list[str], pool: Pool, label: str = "") -> li
             continue
         where = f"--set {item}{label}"
         _instance(sc, inst, where)
+        fmu = pool.unpacked(sc.fmus[inst].path)
         try:
-            var = pool.unpacked(sc.fmus[inst].path).variable(param, where)
+            var = fmu.variable(param, where)
         except ScenarioError as e:
             raise ScenarioError(f"{e}; --variant chooses the variants --set applies to" if label else str(e)) \
                 from None

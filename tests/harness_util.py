@@ -43,3 +43,8 @@ def write(tmp: Path, text: str, name: str = "s.toml") -> Path:
 def cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     """Run `python -m harness ...` as a user would."""
     return subprocess.run([sys.executable, "-m", "harness", *args], cwd=cwd, capture_output=True, text=True)
+
+
+def cli_module(module: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """Run `python -m MODULE ...` (a module's own command line, e.g. harness.tune.merge) as a user would."""
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True)

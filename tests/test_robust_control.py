@@ -9,7 +9,7 @@ from scipy.linalg import expm
 
 from fmuutil import Fmu, closed_loop
 from harness.results.metrics import step_metrics
-from harness_util import cli, write
+from harness_util import cli, cli_module, write
 from test_fmi_layer import expect_error
 
 A0, A1, A2, G = 0.284, 1.587, 2.358, 0.02899          # nominal model eq. 15/16 (controller defaults)
@@ -252,8 +252,9 @@ def _result(out):
 
 @pytest.mark.dask
 def test_tuner_is_reproducible_resumable_and_writes_a_runnable_variant(tmp_path):
+    import os
     from fmuutil import FMU_DIR
-    sc = write(tmp_path, TINY.format(fmus=FMU_DIR))
+    sc = write(tmp_path, TINY.format(fmus=os.path.relpath(FMU_DIR, tmp_path)))     # paths relative to the file
     a, b = tmp_path / "a", tmp_path / "b"
     ra = _tune(sc, a)
     assert ra.returncode == 0, ra.stderr
@@ -274,15 +275,25 @@ def test_tuner_is_reproducible_resumable_and_writes_a_runnable_variant(tmp_path)
     best = next(r for r in rows if r["gains"] == res["gains"])
     assert len(best["rows"]) == 4 * 2
     assert res["worst_case"]["settling_time"]["value"] == max(r["metrics"]["settling_time"] for r in best["rows"])
-    # the variant it writes runs as written, and reproduces the nominal run of the tuning
-    variant = (a / "best_variant.toml").read_text()
-    run_sc = write(tmp_path, TINY.format(fmus=FMU_DIR) + variant, "tuned.toml")
-    r = cli("run", str(run_sc), "--out", str(tmp_path / "run"), "--no-plots", "--quiet",
-            "--set", "plant.noise_seed=1")
+    # best_variant.toml runs as written, from any working folder, and reproduces the nominal run of the tuning
+    nominal = next(x for x in best["rows"] if x["point"] == {"plant.K_b": 1.0} and x["seed"] == 1)
+    r = cli("run", str(a / "best_variant.toml"), "--out", str(tmp_path / "run"), "--no-plots", "--quiet",
+            "--set", "plant.noise_seed=1", cwd=a)
     assert r.returncode == 0, r.stderr
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
-    nominal = next(x for x in best["rows"] if x["point"] == {"plant.K_b": 1.0} and x["seed"] == 1)
     assert m["settling_time"] == nominal["metrics"]["settling_time"]
+    # ... and the documented merge adds it to the scenario as a variant that runs the same
+    merged = tmp_path / "sub" / "merged.toml"                 # another folder: the entry's paths are moved
+    merged.parent.mkdir()
+    merged.write_text(TINY.format(fmus=os.path.relpath(FMU_DIR, merged.parent)))
+    p = cli_module("harness.tune.merge", str(a), str(merged), "--name", "Pid_tuned")
+    assert p.returncode == 0 and "added variant 'Pid_tuned'" in p.stdout, p.stderr
+    r = cli("run", str(merged), "--variant", "Pid_tuned", "--out", str(tmp_path / "run2"), "--no-plots", "--quiet",
+            "--set", "plant.noise_seed=1")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "run2" / "metrics.json").read_text())["settling_time"] == \
+        nominal["metrics"]["settling_time"]
+    assert cli_module("harness.tune.merge", str(a), str(merged), "--name", "Pid_tuned").returncode == 2   # twice
 
 
 @pytest.mark.parametrize("args, words", [

@@ -14,13 +14,14 @@ from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.cluster import connect
+from ..preflight import check_sets
 from ..scenario.overrides import parameter_value
 from ..sweep.run import native_library as natives
 from ..sweep.worker import payload, run_batch, warm_up
 from . import journal, output
 from .cost import FAILED, score
 from .spec import TuneSpec
-from .variant import select_variant
+from .variant import select_variant, select_variant_item
 
 RUN_TIMEOUT = 60.0      # seconds per run (a stuck run becomes a 'timeout' row, i.e. a failed candidate)
 KEPT_METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u", "rise_time", "iae", "tv_u",
@@ -31,15 +32,21 @@ class _Budget(Exception):
     """--max-evals reached: the journal holds everything scored so far."""
 
 
-def check_gains(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> None:
-    """Every gain, box axis and the seed parameter is a parameter of an instance; fill spec.base."""
+def check_gains(sc: Any, spec: TuneSpec, pool: Pool, where: str) -> dict[str, float | None]:
+    """Every gain, box axis and the seed parameter is a parameter of an instance; fill spec.base. Returns the
+    shipped value of every gain (the scenario's, else the FMU's start value; None without one)."""
     names = [g.name for g in spec.gains] + list(spec.box) + [spec.seed_param]
+    shipped: dict[str, float | None] = {}
     for qualified in names:
-        value = parameter_value(sc, pool, qualified, f"{where}: '{qualified}'")
+        value = parameter_value(sc, pool, qualified, f"--gain {qualified}" if qualified in spec.names()
+                                else f"--box {qualified}" if qualified in spec.box else f"--seed-param {qualified}")
+        if qualified in spec.names():
+            shipped[qualified] = value
         if qualified in spec.box:
             spec.base[qualified] = float(value)
             if spec.base[qualified] == 0.0:
                 raise ScenarioError(f"{where}: box axis '{qualified}' has nominal value 0: factors cannot move it")
+    return shipped
 
 
 def compact_row(row: dict, point: dict[str, float], seed: int, spec: TuneSpec) -> dict:
@@ -63,14 +70,19 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
     sc = build(table, run_name, path.parent, where)
     pool = Pool()
     try:
+        check_sets(sc, overrides or [], pool, f" (variant {variant})" if variant else "")
         resolve(sc, pool)
-        check_gains(sc, spec, pool, where)
+        shipped_values = check_gains(sc, spec, pool, where)
     finally:
         pool.close()
+    shipped = None if None in shipped_values.values() else {k: float(v) for k, v in shipped_values.items()
+                                                             if v is not None}
     fmus = {inst: (s.path.name, s.path.read_bytes()) for inst, s in sc.fmus.items()}
     hashes = {inst: hashlib.sha256(blob).hexdigest() for inst, (_, blob) in fmus.items()}
-    fingerprint = spec.fingerprint([_without_gains(table, spec), hashes])
-    journal.claim(out, fingerprint, {"scenario": str(path), "variant": variant, "spec": spec.__dict__})
+    parts = {"scenario": _without_gains(table, spec), "fmus": hashes, "shipped": shipped}
+    fingerprint = spec.fingerprint([parts["scenario"], hashes, shipped])
+    journal.claim(out, fingerprint, {"scenario": str(path), "variant": variant, "spec": spec.__dict__,
+                                     "parts": journal.digests(parts)})
     records = journal.read(out)
     points = spec.points()
     runs = [(p, s) for p in points for s in spec.seeds]
@@ -88,9 +100,11 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
         return state["client"]
 
     def evaluate(zs: list[np.ndarray]) -> None:
+        evaluate_gains([gains_of(z) for z in zs])
+
+    def evaluate_gains(candidates: list[dict[str, float]]) -> None:
         todo, seen = [], set()
-        for z in zs:
-            g = gains_of(z)
+        for g in candidates:
             k = journal.key(g)
             if k not in records and k not in seen:
                 seen.add(k)
@@ -129,10 +143,13 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
                   f"{intermediate_result.fun:.4g}, {len(records)} candidates scored", file=sys.stderr)
 
     bounds = [g.bounds() for g in spec.gains]
+    x0 = spec.start(shipped) if shipped else None          # the shipped gains are in the first population
     try:
+        if shipped:
+            evaluate_gains([shipped])                       # scored exactly as shipped (not rounded)
         res = differential_evolution(objective, bounds, seed=spec.seed, maxiter=spec.maxiter,
                                      popsize=spec.popsize, workers=mapper, updating="deferred", polish=False,
-                                     init="latinhypercube", callback=progress)
+                                     init="latinhypercube", callback=progress, x0=x0)
     except _Budget:
         return {"stopped": True, "n_evaluations": len(records), "new_evaluations": state["new"]}
     finally:
@@ -143,9 +160,12 @@ def run_tune(path: str | Path, out: str | Path, spec: TuneSpec, variant: str | N
     best = records[journal.key(gains_of(res.x))]
     if best["cost"] >= FAILED:
         raise RunError(f"tune: no candidate ran without failure; best: {best.get('reason', '')}")
-    output.write(out, name or f"{run_name}_tuned", spec, table, best, len(records), command)
+    base = records.get(journal.key(shipped)) if shipped else None
+    tuned = output.Tuned(name or f"{run_name}_tuned", table, path, select_variant_item(load_raw(path), variant))
+    result = output.write(out, tuned, spec, best, base, len(records), command)
     return {"stopped": False, "gains": best["gains"], "cost": best["cost"], "feasible": best["feasible"],
-            "worst": best["worst"], "n_evaluations": len(records), "new_evaluations": state["new"]}
+            "worst": best["worst"], "n_evaluations": len(records), "new_evaluations": state["new"],
+            "beats_shipped": result.get("beats_shipped"), "shipped": shipped}
 
 
 def _without_gains(table: dict, spec: TuneSpec) -> dict:

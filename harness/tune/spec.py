@@ -26,6 +26,11 @@ class Gain:
         """Bounds in the search coordinate."""
         return (math.log10(self.low), math.log10(self.high)) if self.log else (self.low, self.high)
 
+    def coordinate(self, value: float) -> float:
+        """The search coordinate of a parameter value, clipped to the range."""
+        v = min(max(value, self.low), self.high)
+        return math.log10(v) if self.log else v
+
     def value(self, z: float) -> float:
         """Parameter value of search coordinate z (rounded to 4 significant digits: shippable gains)."""
         v = 10.0 ** z if self.log else z
@@ -48,6 +53,14 @@ class TuneSpec:
     case: str = "worst"                          # objective over the whole box, or at its nominal point
     nominal_limits: dict[str, float] = field(default_factory=dict)   # nominal-point metric <= limit
     base: dict[str, float] = field(default_factory=dict)   # nominal value of every box axis
+
+    def names(self) -> list[str]:
+        """The searched parameters."""
+        return [g.name for g in self.gains]
+
+    def start(self, shipped: dict[str, float]) -> list[float]:
+        """The search coordinates of the shipped gains (clipped to the ranges): differential evolution's x0."""
+        return [g.coordinate(shipped[g.name]) for g in self.gains]
 
     def fingerprint(self, extra: Any) -> str:
         """Hash of the definition plus `extra` (scenario table, FMU contents)."""

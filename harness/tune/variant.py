@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ..errors import ScenarioError
 from ..scenario import variants
+from ..suggest import hint
 
 
 def select_variant(raw: dict, name: str | None, where: str) -> dict:
@@ -16,7 +17,16 @@ def select_variant(raw: dict, name: str | None, where: str) -> dict:
     if name is None:
         raise ScenarioError(f"{where}: has variants {', '.join(found)}; choose one with --variant")
     if name not in found:
-        raise ScenarioError(f"{where}: no variant named '{name}' (variants: {', '.join(found)})")
+        raise ScenarioError(f"--variant {name}: {where} has no variant '{name}'{hint(name, found)} "
+                            f"(variants: {', '.join(found)})")
     table = dict(found[name])
     table["name"] = name
     return table
+
+
+def select_variant_item(raw: dict, name: str | None) -> dict:
+    """The [[variants]] entry named `name` as written in the file (without its name; {} for none)."""
+    for item in raw.get("variants", []) if name is not None else []:
+        if item.get("name") == name:
+            return {k: v for k, v in item.items() if k != "name"}
+    return {}
