@@ -12,7 +12,8 @@ from .files import staged_dir
 from .fmu import Pool, read_description
 from .master import RunResult, resolve, run
 from .results.outputs import compute_metrics, table, write_json, write_run, write_text
-from .preflight import prepare
+from .preflight import prepare, variant_label
+from .scenario.overrides import parameter_value
 from .scenario import Scenario, check_name, load, load_raw, variants
 
 EPILOG = """examples:
@@ -137,12 +138,16 @@ def _check_one(path: str, a: argparse.Namespace) -> int:
     number of chosen runs."""
     raw = load_raw(Path(path))
     scs = _load_chosen(path, a, len(a.scenarios) > 1)
+    sweep = None
     if "sweep" in raw:
         from .sweep.definition import parse
-        parse(raw["sweep"], path)
+        sweep = parse(raw["sweep"], path)
     pool = Pool()
     try:
         prepare(scs, a.set, a.scale, pool, a.quiet)
+        for sc in scs if sweep is not None else []:          # what `sweep` refuses before it starts
+            for axis in sweep.axes:
+                parameter_value(sc, pool, axis, f"{path}{variant_label(sc)} [sweep]: axis '{axis}'")
     finally:
         pool.close()
     return len(scs)

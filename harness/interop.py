@@ -9,7 +9,9 @@ parameter sets only when one is named at initialization.
 """
 from __future__ import annotations
 
+import io
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -98,9 +100,31 @@ def run_fmpy_ssp(ssp: Path, sc: Scenario) -> np.ndarray:
                         parameter_set=package_parameters(ssp))
 
 
-def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> tuple[np.ndarray, dict]:
-    """Load the .ssp file itself in libcosim (from_ssp_file: it applies the components' parameter bindings)
-    and simulate to `stop`; returns (times, {'instance.variable': samples at every step})."""
+def skipped_bindings(ssp: Path) -> list[tuple[str, str, float]]:
+    """(instance, variable, value) of every Real binding of the package that libcosim's from_ssp_file skips:
+    start values of variables that are neither parameters nor inputs (the controllers' observer and filter
+    states, causality output with initial="exact"), which FMI 2.0 allows setting before initialization."""
+    from fmpy.ssp.ssd import read_ssd
+    out = []
+    with zipfile.ZipFile(ssp) as z:
+        ssd = read_ssd(str(ssp))
+        for comp in ssd.system.elements:
+            md = read_model_description(io.BytesIO(z.read(comp.source)))
+            causality = {v.name: v.causality for v in md.modelVariables}
+            for binding in comp.parameterBindings:
+                for ps in binding.parameterValues:
+                    for p in ps.parameters:
+                        if p.type == "Real" and causality.get(p.name) not in ("parameter", "input"):
+                            out.append((comp.name, p.name, float(p.value)))
+    return out
+
+
+def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str],
+                     apply_skipped: bool = False) -> tuple[np.ndarray, dict]:
+    """Load the .ssp file itself in libcosim (from_ssp_file: it applies the components' parameter bindings
+    of parameters and inputs) and simulate to `stop`; returns (times, {'instance.variable': samples at every
+    step}). `apply_skipped`: also set the start values from_ssp_file skips (skipped_bindings) through
+    libcosim's API, as initial values."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -108,6 +132,10 @@ def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> 
     log_output_level(CosimLogLevel.ERROR)
     n = int(round(stop / step))
     ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
+    for inst, var, value in skipped_bindings(ssp) if apply_skipped else []:
+        index = ex.slave_index_from_instance_name(inst)
+        ex.real_initial_value(index, next(v.reference for v in ex.slave_variables(index)
+                                          if v.name.decode() == var), value)
     obs = CosimObserver.create_time_series(buffer_size=n + 10)
     last = CosimObserver.create_last_value()
     ex.add_observer(obs)
@@ -163,6 +191,9 @@ def main(argv: list[str] | None = None) -> None:
     params = package_parameters(a.ssp)
     t, lc = run_libcosim_ssp(a.ssp, a.step, a.stop, [a.output])
     rows = [("libcosim from_ssp_file", float(t[-1]), float(lc[a.output][-1]))]
+    if skipped_bindings(a.ssp):
+        t, lc = run_libcosim_ssp(a.ssp, a.step, a.stop, [a.output], apply_skipped=True)
+        rows.append(("libcosim + skipped starts", float(t[-1]), float(lc[a.output][-1])))
     te, ec = run_ecos_ssp(a.ssp, a.step, n, [a.output], params.name)
     rows.append((f"ECOS, set '{params.name}'", te, ec[a.output]))
     fp = run_fmpy_ssp(a.ssp, SimpleNamespace(start_time=0.0, stop_time=a.stop, step=a.step))
