@@ -200,3 +200,38 @@ def test_report_metrics_table_has_one_column_per_run(tmp_path):
                           ("b", {"settling_time": 3.0, "u_sd_settled": 4.0})])
     head = html.split("</tr>")[0]
     assert head.count("<th>") == 3 and "settling_time [s]" in html            # metric, a, b
+
+
+# ---- the tuner starts from what ships ------------------------------------------------------------------
+def _tune_args(out: Path, *extra: str) -> list[str]:
+    return ["tune", str(SC / "robust_10ms.toml"), "--variant", "Pid_robust", "--out", str(out),
+            "--gain", "controller.Kp=5:300:log", "--gain", "controller.Ki=1:100:log", "--box", "plant.K_b=0.8:1.2",
+            "--interior", "0", "--noise-seeds", "1", "--max", "overshoot=1.0", "--maxiter", "1", "--popsize", "2",
+            "--quiet", *extra]
+
+
+@pytest.mark.dask
+def test_tuner_starts_from_the_shipped_gains_and_reports_against_them(tmp_path):
+    import tomllib
+    raw = tomllib.loads((SC / "robust_10ms.toml").read_text())
+    params = next(v for v in raw["variants"] if v["name"] == "Pid_robust")["fmus"]["controller"]["parameters"]
+    shipped = {"controller.Kp": params["Kp"], "controller.Ki": params["Ki"]}
+    out = tmp_path / "t"
+    r = cli(*_tune_args(out))
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(x) for x in (out / "evaluations.jsonl").read_text().splitlines()]
+    assert rows[0]["gains"] == shipped                          # scored first, exactly as shipped
+    res = json.loads((out / "result.json").read_text())
+    assert res["shipped"]["gains"] == shipped and res["shipped"]["cost"] == rows[0]["cost"]
+    # the shipped gains are in the first population (x0): the best is never worse than what ships, though
+    # every other candidate of this small search is
+    assert res["cost"] <= res["shipped"]["cost"]
+    assert all(x["cost"] > rows[0]["cost"] for x in rows[1:] if x["gains"] != shipped)
+    assert res["beats_shipped"] is False and res["no_worse_than_shipped"] is True
+    report = (out / "report.md").read_text()
+    assert "## Against the shipped gains" in report and "do not beat the shipped gains" in report
+    # a second command into the same folder: the refusal names the option that differs
+    e = _err(cli(*_tune_args(out, "--seed", "7")))
+    assert "--seed (1 -> 7)" in e, e
+    e = _err(cli(*_tune_args(out, "--set", "plant.noise_sd=0.02")))
+    assert "the scenario table" in e, e
