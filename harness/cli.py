@@ -20,6 +20,8 @@ EPILOG = """examples:
   python -m harness run scenarios/paper_step.toml --out results/paper_step
   python -m harness run scenarios/paper_step.toml --out /tmp/short --force \\
       --set experiment.stop_time=2 --set controller.eps=0.02
+  python -m harness run scenarios/compare_controllers.toml --variant Pid --out /tmp/weak_pump \\
+      --scale plant.K_b=0.85 --set controller.Kp=10
   python -m harness compare scenarios/paper_step.toml scenarios/practical_10ms.toml --out results/cmp
   python -m harness check scenarios/*.toml
   python -m harness info build/fmus/GlueDosingPlant.fmu
