@@ -88,7 +88,7 @@ def _run_all(scs: list[Scenario], a: argparse.Namespace) -> list[tuple[RunResult
     engine, quiet = a.engine, a.quiet
     pool = Pool()
     try:
-        prepare(scs, a.set, a.scale, pool, quiet)
+        prepare(scs, a.set, a.scale, pool, quiet, bool(a.variant))
         results = []
         for sc in scs:
             r = run(sc, pool, engine=engine, progress=not quiet)
@@ -146,7 +146,7 @@ def _check_one(path: str, a: argparse.Namespace) -> int:
         sweep = parse(raw["sweep"], path)
     pool = Pool()
     try:
-        prepare(scs, a.set, a.scale, pool, a.quiet)
+        prepare(scs, a.set, a.scale, pool, a.quiet, bool(a.variant))
         for sc in scs if sweep is not None else []:          # what `sweep` refuses before it starts
             for axis in sweep.axes:
                 parameter_value(sc, pool, axis, f"{path}{variant_label(sc)} [sweep]: axis '{axis}'")
@@ -198,7 +198,7 @@ def _one(a: argparse.Namespace, what: str) -> Scenario:
         check_name(a.name, "--name")
     pool = Pool()
     try:
-        prepare(scs, a.set, a.scale, pool, a.quiet)
+        prepare(scs, a.set, a.scale, pool, a.quiet, bool(a.variant))
     finally:
         pool.close()
     return scs[0]

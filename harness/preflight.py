@@ -63,10 +63,10 @@ def _far(value: float, start: float) -> str | None:
     return None
 
 
-def check_sets(sc: Scenario, sets: list[str], pool: Pool, label: str = "") -> list[str]:
+def check_sets(sc: Scenario, sets: list[str], pool: Pool, label: str = "", chosen: bool = True) -> list[str]:
     """Check every --set INSTANCE.PARAM=VALUE against the FMU (a variable that can be set, of the right type;
-    errors name the option and the variant); returns one warning line for each Real value far from the
-    variable's start value."""
+    errors name the option and the variant, and point to --variant unless the variants were `chosen`);
+    returns one warning line for each Real value far from the variable's start value."""
     warnings = []
     for item in sets:
         inst, param, text = split_override(item, "--set")
@@ -78,8 +78,8 @@ def check_sets(sc: Scenario, sets: list[str], pool: Pool, label: str = "") -> li
         try:
             var = fmu.variable(param, where)
         except ScenarioError as e:
-            raise ScenarioError(f"{e}; --variant chooses the variants --set applies to" if label else str(e)) \
-                from None
+            raise ScenarioError(f"{e}; --variant chooses the variants --set applies to" if label and not chosen
+                                else str(e)) from None
         if var.causality not in ("parameter", "input") and var.initial != "exact":
             raise ScenarioError(f"{where}: {inst}.{param} is a {var.causality} variable without a start value "
                                 "and cannot be set")
@@ -127,11 +127,12 @@ def ready(sc: Scenario, pool: Pool, label: str = "") -> Wiring:
     return w
 
 
-def prepare(scs: list[Scenario], sets: list[str], scales: list[str], pool: Pool, quiet: bool) -> None:
-    """Apply --scale and check --set on every chosen run (warnings to stderr unless `quiet`), then check each
-    run as run() would before stepping."""
+def prepare(scs: list[Scenario], sets: list[str], scales: list[str], pool: Pool, quiet: bool,
+            chosen: bool = False) -> None:
+    """Apply --scale and check --set on every run (warnings to stderr unless `quiet`; `chosen`: the variants
+    were named with --variant), then check each run as run() would before stepping."""
     for sc in scs:
-        warnings = check_sets(sc, sets, pool, variant_label(sc))
+        warnings = check_sets(sc, sets, pool, variant_label(sc), chosen)
         apply_scales(sc, scales, pool, variant_label(sc))
         if not quiet:
             for line in warnings:

@@ -21,6 +21,7 @@ from ..errors import RunError, ScenarioError
 from ..fmu import Pool
 from ..master import resolve
 from ..scenario import apply_overrides, build, load_raw
+from ..preflight import check_sets
 from ..scenario.overrides import parameter_value
 from .cluster import connect, one_line
 from .definition import SweepDef, parse
@@ -41,6 +42,7 @@ def prepare(path: Path, overrides: list[str], variant: str | None = None
     sc = build(table, str(raw.get("name", path.stem)), path.parent, str(path))
     pool = Pool()
     try:
+        check_sets(sc, overrides, pool, f" (variant {variant})" if variant else "")   # errors name --set
         resolve(sc, pool)                                   # FMUs, connections, sources, records
         for axis in sweep.axes:                             # every axis names a settable parameter
             value = parameter_value(sc, pool, axis, f"{path} [sweep]: axis '{axis}'")

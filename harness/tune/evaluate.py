@@ -17,6 +17,7 @@ from pathlib import Path
 from ..errors import HarnessError
 from ..fmu import Pool
 from ..master import resolve
+from ..preflight import check_sets
 from ..scenario import apply_overrides, build, load_raw
 from ..sweep.worker import run_one
 from .cost import nominal, worst
@@ -24,7 +25,7 @@ from .run import check_gains, compact_row
 from .spec import TuneSpec, parse_box, parse_seeds
 from .variant import select_variant
 
-METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u")
+METRICS = ("settling_time", "overshoot", "sse", "offset", "peak_u", "u_sd_settled", "u_travel_settled")
 
 
 def evaluate(path: Path, variant: str | None, box: list[str], interior: int, seeds: str, seed_param: str,
@@ -39,6 +40,7 @@ def evaluate(path: Path, variant: str | None, box: list[str], interior: int, see
     pool = Pool()
     try:
         sc = build(table, name, path.parent, where)
+        check_sets(sc, overrides, pool, f" (variant {variant})" if variant else "")
         resolve(sc, pool)
         check_gains(sc, spec, pool, where)
         rows = []

@@ -113,7 +113,7 @@ def report(spec: TuneSpec, best: dict, n_evals: int, command: str, shipped: dict
     `shipped`, if they were scored)."""
     rows = best["rows"]
     metrics = [spec.objective, *[m for m in spec.limits if m != spec.objective]]
-    for m in ("settling_time", "overshoot", "sse", "offset", "peak_u"):
+    for m in ("settling_time", "overshoot", "sse", "offset", "peak_u", "u_sd_settled", "u_travel_settled"):
         if m not in metrics:
             metrics.append(m)
     worst_case = {}
