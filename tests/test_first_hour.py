@@ -162,6 +162,11 @@ def test_sweep_axes_and_tune_gains_get_a_suggestion(tmp_path):
     e = _err(cli("tune", str(write(tmp_path, PLANT_PID, "t.toml")), "--out", str(tmp_path / "t"),
                  "--gain", "controller.kp=1:10"))
     assert "--gain controller.kp" in e and "did you mean 'Kp'?" in e
+    for option, value in (("--max", "u_travel_setled=100"), ("--max-nominal", "overshot=1"),
+                          ("--objective", "setling_time")):
+        e = _err(cli("tune", str(tmp_path / "t.toml"), "--out", str(tmp_path / "t"), "--gain", "controller.Kp=1:10",
+                     option, value))
+        assert f"{option} {value}: unknown metric" in e and "did you mean" in e, e
 
 
 def test_settled_actuator_metrics_match_their_definition():

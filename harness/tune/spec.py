@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..scenario import split_name
+from ..suggest import hint
 
 
 @dataclass(frozen=True)
@@ -122,14 +123,25 @@ def parse_box(text: str) -> tuple[str, tuple[float, float]]:
     return name, (low, high)
 
 
-def parse_limit(text: str) -> tuple[str, float]:
+def check_metric(name: str, where: str) -> str:
+    """`name` if it is a metric of metrics.json (harness.results.outputs.METRIC_KEYS), else a ScenarioError
+    with the closest one."""
+    from ..results.outputs import METRIC_KEYS
+    keys = [k for k in METRIC_KEYS if k != "diverged_at"]
+    if name not in keys:
+        raise ScenarioError(f"{where}: unknown metric '{name}'" + (hint(name, keys) or f" (metrics: {', '.join(keys)})"))
+    return name
+
+
+def parse_limit(text: str, option: str = "--max") -> tuple[str, float]:
     """'overshoot=1.5': the worst case over the box of this metric must not exceed 1.5."""
     name, _, value = text.partition("=")
     if not name or not value:
-        raise ScenarioError(f"--max {text}: expected METRIC=LIMIT")
-    limit = _float(value, f"--max {text}")
+        raise ScenarioError(f"{option} {text}: expected METRIC=LIMIT")
+    check_metric(name, f"{option} {text}")
+    limit = _float(value, f"{option} {text}")
     if limit <= 0:
-        raise ScenarioError(f"--max {text}: the limit must be positive")
+        raise ScenarioError(f"{option} {text}: the limit must be positive")
     return name, limit
 
 
@@ -157,8 +169,9 @@ def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str
         raise ScenarioError(f"tune: --gain {dup[0]} is given twice")
     bx = dict(parse_box(b) for b in box)
     split_name(seed_param, f"--seed-param {seed_param}")
+    check_metric(objective, f"--objective {objective}")
     if interior < 0 or maxiter < 1 or popsize < 1:
         raise ScenarioError("tune: --interior must be >= 0, --maxiter and --popsize >= 1")
     return TuneSpec(gains=gs, box=bx, interior=interior, seeds=parse_seeds(seeds), seed_param=seed_param,
                     objective=objective, limits=dict(parse_limit(m) for m in limits), seed=seed, maxiter=maxiter,
-                    popsize=popsize, case=case, nominal_limits=dict(parse_limit(m) for m in nominal_limits or []))
+                    popsize=popsize, case=case, nominal_limits=dict(parse_limit(m, "--max-nominal") for m in nominal_limits or []))
