@@ -16,7 +16,8 @@ from .variables import fmu_table
 
 STYLE = """body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}
-th{background:#eee;overflow-wrap:anywhere}td:first-child,th:first-child{text-align:left}img{max-width:100%;border:1px solid #ddd}
+th{background:#eee;overflow-wrap:anywhere}td:first-child,th:first-child{text-align:left}
+img{max-width:100%;border:1px solid #ddd}
 pre{background:#f6f6f6;padding:.6em;overflow-x:auto;font-size:90%}h2{border-bottom:1px solid #ccc}
 .wide{overflow-x:auto}"""
 _BARE = re.compile(r"^[A-Za-z0-9_-]+$")

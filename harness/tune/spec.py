@@ -129,7 +129,8 @@ def check_metric(name: str, where: str) -> str:
     from ..results.outputs import METRIC_KEYS
     keys = [k for k in METRIC_KEYS if k != "diverged_at"]
     if name not in keys:
-        raise ScenarioError(f"{where}: unknown metric '{name}'" + (hint(name, keys) or f" (metrics: {', '.join(keys)})"))
+        listing = f" (metrics: {', '.join(keys)})"
+        raise ScenarioError(f"{where}: unknown metric '{name}'" + (hint(name, keys) or listing))
     return name
 
 
@@ -174,4 +175,5 @@ def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str
         raise ScenarioError("tune: --interior must be >= 0, --maxiter and --popsize >= 1")
     return TuneSpec(gains=gs, box=bx, interior=interior, seeds=parse_seeds(seeds), seed_param=seed_param,
                     objective=objective, limits=dict(parse_limit(m) for m in limits), seed=seed, maxiter=maxiter,
-                    popsize=popsize, case=case, nominal_limits=dict(parse_limit(m, "--max-nominal") for m in nominal_limits or []))
+                    popsize=popsize, case=case,
+                    nominal_limits=dict(parse_limit(m, "--max-nominal") for m in nominal_limits or []))
