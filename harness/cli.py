@@ -1,13 +1,15 @@
-"""Command line: python -m harness run | compare | check | info | ssp | container | sweep | tune
+"""Command line: python -m harness run | compare | check | info | simulate | ssp | container | sweep | tune
 (docs/harness-cli.md)."""
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from . import __version__
 from .errors import HarnessError, ScenarioError
+from .isolation.runner import CRASH_EXIT_STATUS, HANG_GRACE, Crashed, Hung
 from .files import staged_dir
 from .fmu import Pool, read_description
 from .master import RunResult, resolve, run
@@ -83,19 +85,41 @@ def _run_dir(out: Path, name: str) -> Path:
 
 
 def _run_all(scs: list[Scenario], a: argparse.Namespace) -> list[tuple[RunResult, dict]]:
-    """Check every run as `check` does (nothing steps if one is refused), run them (nothing is written if one
-    fails) and compute their metrics."""
-    engine, quiet = a.engine, a.quiet
-    pool = Pool()
-    try:
-        prepare(scs, a.set, a.scale, pool, quiet, bool(a.variant))
-        results = []
+    """Check every run as `check` does (nothing steps if one is refused), run every scenario (nothing is
+    written if one fails) and compute its metrics: in a child process (harness.isolation), so that a crash or a
+    hang inside an FMU ends in one line naming it; --in-process runs them here."""
+    if a.isolate:
         for sc in scs:
-            r = run(sc, pool, engine=engine, progress=not quiet)
-            results.append((r, compute_metrics(r)))
-    finally:
-        pool.close()
-    return results
+            for spec in sc.fmus.values():
+                spec.isolation = "process"
+    if a.in_process:
+        pool = Pool()
+        try:
+            _warn(prepare(scs, a.set, a.scale, pool, bool(a.variant)), a.quiet)
+            return [(r, compute_metrics(r)) for r in
+                    (run(sc, pool, engine=a.engine, progress=not a.quiet,
+                         deadline=None if a.timeout is None else time.monotonic() + a.timeout) for sc in scs)]
+        finally:
+            pool.close()
+    from .isolation.runner import Runner
+    with Runner() as child:
+        scs = _preflight(child, scs, a)
+        return [child.call("harness.isolation.jobs:run_scenario", sc, a.engine, not a.quiet, a.timeout,
+                           timeout=None if a.timeout is None else a.timeout + HANG_GRACE) for sc in scs]
+
+
+def _warn(lines: list[str], quiet: bool) -> None:
+    """The warning lines of the preflight on stderr, unless --quiet."""
+    for line in [] if quiet else lines:
+        print(f"harness: warning: {line}", file=sys.stderr)
+
+
+def _preflight(child, scs: list[Scenario], a: argparse.Namespace) -> list[Scenario]:
+    """harness.preflight in the isolation child `child` (what run refuses before stepping); the runs with
+    --scale applied."""
+    scs, warnings = child.call("harness.preflight:checked", scs, a.set, a.scale, bool(a.variant))
+    _warn(warnings, a.quiet)
+    return scs
 
 
 def _write_all(out: Path, results: list[tuple[RunResult, dict]], plots: bool, subdirs: bool) -> str:
@@ -144,9 +168,11 @@ def _check_one(path: str, a: argparse.Namespace) -> int:
     if "sweep" in raw:
         from .sweep.definition import parse
         sweep = parse(raw["sweep"], path)
+    from .isolation.runner import Runner
+    with Runner() as child:
+        scs = _preflight(child, scs, a)
     pool = Pool()
     try:
-        prepare(scs, a.set, a.scale, pool, a.quiet, bool(a.variant))
         for sc in scs if sweep is not None else []:          # what `sweep` refuses before it starts
             for axis in sweep.axes:
                 parameter_value(sc, pool, axis, f"{path}{variant_label(sc)} [sweep]: axis '{axis}'")
@@ -198,7 +224,7 @@ def _one(a: argparse.Namespace, what: str) -> Scenario:
         check_name(a.name, "--name")
     pool = Pool()
     try:
-        prepare(scs, a.set, a.scale, pool, a.quiet, bool(a.variant))
+        _warn(prepare(scs, a.set, a.scale, pool, bool(a.variant)), a.quiet)
     finally:
         pool.close()
     return scs[0]
@@ -247,6 +273,15 @@ def cmd_tune(a: argparse.Namespace) -> None:
               + ", ".join(f"{k} = {v:g}" for k, v in s["gains"].items()) + f"  ({a.out}/report.md)")
 
 
+def cmd_simulate(a: argparse.Namespace) -> None:
+    """harness simulate FMU: one FMU without a scenario file (like fmpy simulate)."""
+    from .simulate import simulate
+    r, path = simulate(a.fmu, a.output, a.start_time, a.stop_time, a.step, a.input, a.set, a.interface, a.record,
+                       a.engine, progress=not a.quiet)
+    print(f"{a.fmu}: {len(r.time)} rows, t = {r.time[0]:g} .. {r.time[-1]:g} s -> {path}"
+          + (f" ({r.meta['stopped']})" if "stopped" in r.meta else ""))
+
+
 SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
             "experiment.stop_time=2) of the chosen variants; VALUE in TOML syntax; repeatable, applied after "
             "the variants; a value more than 10x from the FMU's start value (or of the other sign) is warned about")
@@ -267,6 +302,17 @@ def _count(minimum: int):
             raise argparse.ArgumentTypeError(f"must be >= {minimum}, not {value}")
         return value
     return parse
+
+
+def _seconds(text: str) -> float:
+    """--timeout: a number of seconds > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0, not {text!r}")
+    return value
 
 
 def _byte_count(text: str) -> int:
@@ -304,6 +350,13 @@ def _parser() -> _Parser:
                         help="refuse a run whose recording exceeds N bytes (default 2 GiB; "
                              "same as --set experiment.max_record_bytes=N)")
     common.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    common.add_argument("--timeout", type=_seconds, metavar="S",
+                        help="wall-clock limit of each run in seconds; a call that never returns is ended too")
+    common.add_argument("--isolate", action="store_true",
+                        help="every FMU instance in a process of its own (as isolation = \"process\")")
+    common.add_argument("--in-process", action="store_true",
+                        help="run in the harness process itself, not in a child (a crash inside an FMU then "
+                             "ends the harness)")
     r = sub.add_parser("run", parents=[common], help="run a scenario (all its variants)")
     r.add_argument("scenario", help="scenario file (.toml)")
     r.set_defaults(fn=cmd_run)
@@ -318,6 +371,22 @@ def _parser() -> _Parser:
     i = sub.add_parser("info", help="print the variables of an FMU (read from the archive, not extracted)")
     i.add_argument("fmu", help="the .fmu file")
     i.set_defaults(fn=cmd_info)
+    m = sub.add_parser("simulate", help="simulate one FMU without a scenario file (like fmpy simulate)")
+    m.add_argument("fmu", help="the .fmu file (FMI 2.0 or 3.0)")
+    m.add_argument("--start-time", type=float, help="default: the FMU's DefaultExperiment, else 0")
+    m.add_argument("--stop-time", type=float, help="default: the FMU's DefaultExperiment stopTime")
+    m.add_argument("--step", type=float, help="communication step [s]; default: the DefaultExperiment stepSize")
+    m.add_argument("--input", metavar="IN.CSV", help="CSV: time, then one column per input, by name")
+    m.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a start value (TOML syntax: 2.5, 3, true, \"text\"), repeatable")
+    m.add_argument("--record", action="append", default=[], metavar="NAME",
+                   help="a variable to record, repeatable (default: every output and every driven input)")
+    m.add_argument("--output", metavar="OUT.CSV", help="the result CSV (default: FMUNAME_out.csv)")
+    m.add_argument("--interface", choices=("cs", "me"),
+                   help="Co-Simulation or Model Exchange (default: CS if the FMU has it, else ME)")
+    m.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="stepping loop")
+    m.add_argument("--quiet", action="store_true", help="no progress display")
+    m.set_defaults(fn=cmd_simulate)
     s = sub.add_parser("ssp", parents=[choice], help="export a scenario (one variant) as an SSP 1.0 package")
     s.add_argument("scenario", help="scenario file (.toml); one with variants needs --variant")
     s.add_argument("--out", required=True, help="the .ssp file to write")
@@ -376,6 +445,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         a = _parser().parse_args(argv)
         a.fn(a)
+    except (Crashed, Hung) as e:                               # inside an FMU: exit status 3
+        print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return CRASH_EXIT_STATUS
     except HarnessError as e:
         print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2

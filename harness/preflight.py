@@ -4,9 +4,9 @@ names against the FMUs (master.resolve), the recording size, the [metrics] roles
 from __future__ import annotations
 
 import math
-import sys
 from typing import Any
 
+from . import types
 from .errors import ScenarioError
 from .fmu import Pool
 from .limits import check_record_size
@@ -41,8 +41,8 @@ def apply_scales(sc: Scenario, scales: list[str], pool: Pool, label: str = "") -
         _instance(sc, inst, where)
         value = parameter_value(sc, pool, f"{inst}.{param}", where)
         var = pool.unpacked(sc.fmus[inst].path).variable(param, where)
-        if var.type != "Real":
-            raise ScenarioError(f"{where}: {inst}.{param} is {var.type}; --scale takes a Real parameter "
+        if types.kind(var.type) != "float":
+            raise ScenarioError(f"{where}: {inst}.{param} is {var.type}; --scale takes a Real (float) parameter "
                                 "(use --set)")
         if value is None:
             raise ScenarioError(f"{where}: {inst}.{param} has no start value to scale; use --set")
@@ -86,7 +86,8 @@ def check_sets(sc: Scenario, sets: list[str], pool: Pool, label: str = "", chose
         value = parse_value(text)
         check_parameter(inst, var, value, where)
         start = _start(var)
-        why = _far(float(value), start) if var.type == "Real" and start is not None else None
+        why = _far(float(value), start) if types.kind(var.type) == "float" and start is not None and \
+            isinstance(value, (int, float)) and not isinstance(value, bool) else None
         if why:
             warnings.append(f"{where}: {value:g} {why} the start value {start:g} of {inst}.{param}; "
                             f"for a factor use --scale {inst}.{param}={text} (--quiet hides this)")
@@ -127,15 +128,26 @@ def ready(sc: Scenario, pool: Pool, label: str = "") -> Wiring:
     return w
 
 
-def prepare(scs: list[Scenario], sets: list[str], scales: list[str], pool: Pool, quiet: bool,
-            chosen: bool = False) -> None:
-    """Apply --scale and check --set on every run (warnings to stderr unless `quiet`; `chosen`: the variants
-    were named with --variant), then check each run as run() would before stepping."""
+def prepare(scs: list[Scenario], sets: list[str], scales: list[str], pool: Pool, chosen: bool = False
+            ) -> list[str]:
+    """Apply --scale and check --set on every run (`chosen`: the variants were named with --variant), then
+    check each run as run() would before stepping; returns the warning lines (far-from-start values)."""
+    warnings = []
     for sc in scs:
-        warnings = check_sets(sc, sets, pool, variant_label(sc), chosen)
+        warnings += check_sets(sc, sets, pool, variant_label(sc), chosen)
         apply_scales(sc, scales, pool, variant_label(sc))
-        if not quiet:
-            for line in warnings:
-                print(f"harness: warning: {line}", file=sys.stderr)
     for sc in scs:
         ready(sc, pool, variant_label(sc))
+    return warnings
+
+
+def checked(scs: list[Scenario], sets: list[str], scales: list[str], chosen: bool = False
+            ) -> tuple[list[Scenario], list[str]]:
+    """prepare() with a pool of its own, for a harness.isolation child (an FMU that crashes while it is
+    checked ends in one line, as in a run): the runs with --scale applied, and the warning lines."""
+    pool = Pool()
+    try:
+        warnings = prepare(scs, sets, scales, pool, chosen)
+    finally:
+        pool.close()
+    return scs, warnings

@@ -64,3 +64,12 @@ def parameter_value(sc: Any, pool: Any, qualified: str, where: str) -> float | N
         raise ScenarioError(f"{where} is a {v.causality} variable, not a parameter")
     value = sc.fmus[inst].parameters.get(var, v.start)
     return None if value is None else float(value)
+
+
+def isolate_all(raw: dict) -> dict:
+    """Copy of a raw scenario table with every FMU instance in a process of its own (`--isolate`)."""
+    out = copy.deepcopy(raw)
+    for spec in out.get("fmus", {}).values():
+        if isinstance(spec, dict):
+            spec["isolation"] = "process"
+    return out
