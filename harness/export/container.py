@@ -95,6 +95,8 @@ def build(sc: Scenario, out: Path, name: str) -> Path:
         variables.append(v)
         mappings[v] = [(comps[inst], mvars[inst][var])]
     for q in sc.record or []:
+        if q in sc.sources:                       # a recorded source-driven input is the container's input
+            continue
         inst, var = split_name(q, sc.name)
         v = _variable(q, "output")
         variables.append(v)
