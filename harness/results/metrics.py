@@ -72,8 +72,9 @@ def observer_metrics(t: np.ndarray, true: dict[str, np.ndarray], est: dict[str, 
     m = t >= t[0] + after
     out = {}
     for key in ("x2", "x3"):
-        if key in true and key in est:
-            out[f"hgo_rms_{key}"] = float(np.sqrt(np.mean((est[key][m] - true[key][m]) ** 2)))
+        if key in true and key in est:                # nan (no warning) for a run shorter than `after`
+            err = est[key][m] - true[key][m]
+            out[f"hgo_rms_{key}"] = float(np.sqrt(np.mean(err ** 2))) if err.size else float("nan")
     return out
 
 
