@@ -9,7 +9,9 @@ parameter sets only when one is named at initialization.
 """
 from __future__ import annotations
 
+import io
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -98,9 +100,31 @@ def run_fmpy_ssp(ssp: Path, sc: Scenario) -> np.ndarray:
                         parameter_set=package_parameters(ssp))
 
 
-def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> tuple[np.ndarray, dict]:
-    """Load the .ssp file itself in libcosim (from_ssp_file: it applies the components' parameter bindings)
-    and simulate to `stop`; returns (times, {'instance.variable': samples at every step})."""
+def skipped_bindings(ssp: Path) -> list[tuple[str, str, float]]:
+    """(instance, variable, value) of every Real binding of the package that libcosim's from_ssp_file skips:
+    start values of variables that are neither parameters nor inputs (the controllers' observer and filter
+    states, causality output with initial="exact"), which FMI 2.0 allows setting before initialization."""
+    from fmpy.ssp.ssd import read_ssd
+    out = []
+    with zipfile.ZipFile(ssp) as z:
+        ssd = read_ssd(str(ssp))
+        for comp in ssd.system.elements:
+            md = read_model_description(io.BytesIO(z.read(comp.source)))
+            causality = {v.name: v.causality for v in md.modelVariables}
+            for binding in comp.parameterBindings:
+                for ps in binding.parameterValues:
+                    for p in ps.parameters:
+                        if p.type == "Real" and causality.get(p.name) not in ("parameter", "input"):
+                            out.append((comp.name, p.name, float(p.value)))
+    return out
+
+
+def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str],
+                     apply_skipped: bool = False) -> tuple[np.ndarray, dict]:
+    """Load the .ssp file itself in libcosim (from_ssp_file: it applies the components' parameter bindings
+    of parameters and inputs) and simulate to `stop`; returns (times, {'instance.variable': samples at every
+    step}). `apply_skipped`: also set the start values from_ssp_file skips (skipped_bindings) through
+    libcosim's API, as initial values."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -108,6 +132,10 @@ def run_libcosim_ssp(ssp: Path, step: float, stop: float, record: list[str]) -> 
     log_output_level(CosimLogLevel.ERROR)
     n = int(round(stop / step))
     ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
+    for inst, var, value in skipped_bindings(ssp) if apply_skipped else []:
+        index = ex.slave_index_from_instance_name(inst)
+        ex.real_initial_value(index, next(v.reference for v in ex.slave_variables(index)
+                                          if v.name.decode() == var), value)
     obs = CosimObserver.create_time_series(buffer_size=n + 10)
     last = CosimObserver.create_last_value()
     ex.add_observer(obs)
@@ -196,10 +224,17 @@ def main(argv: list[str] | None = None) -> None:
                              f"(export with --expose {a.output})")
         return float(fp["time"][-1] + a.step), float(fp[a.output][-1])
 
+    def libcosim_skipped() -> tuple[float, float]:
+        t, lc = run_libcosim_ssp(a.ssp, a.step, a.stop, [a.output], apply_skipped=True)
+        return float(t[-1]), float(lc[a.output][-1])
+
+    tools = [("harness (Jacobi)", lambda: run_harness_ssp(a.ssp, a.step, a.stop, a.output)),
+             ("libcosim from_ssp_file", libcosim)]
+    if skipped_bindings(a.ssp):
+        tools.append(("libcosim + skipped starts", libcosim_skipped))
+    tools += [("ECOS, named set", ecos), ("fmpy.ssp, explicit set", fmpy_ssp)]
     failed = 0
-    for tool, fn in (("harness (Jacobi)", lambda: run_harness_ssp(a.ssp, a.step, a.stop, a.output)),
-                     ("libcosim from_ssp_file", libcosim), ("ECOS, named set", ecos),
-                     ("fmpy.ssp, explicit set", fmpy_ssp)):
+    for tool, fn in tools:
         try:
             when, value = fn()
         except Exception as e:                          # report the tool's reason and go on with the others
@@ -207,7 +242,7 @@ def main(argv: list[str] | None = None) -> None:
             failed += 1
             continue
         print(f"{tool:<24} t = {when:<20.15g} {a.output} = {value:.15g}")
-    if failed == 4:
+    if failed == len(tools):
         raise SystemExit(1)
 
 

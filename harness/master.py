@@ -434,10 +434,7 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
                             "\"process\"): use --engine auto or python")
     if engine == "auto":
         engine = "native" if native.available() and not isolated else "python"
-    try:
-        _initialize(sc, w)
-    except FmuError as e:
-        raise RunError(f"{sc.name}: initialization failed: {e}") from None
+    initialize(sc, w)
     N, every = sc.n_steps, sc.record_every
     n_rows = N // every + 1 + (1 if N % every else 0)
     times = sc.start_time + np.minimum(np.arange(n_rows) * every, N) * sc.step
@@ -509,3 +506,18 @@ def run(sc: Scenario, pool: Pool, engine: str = "auto", progress: bool = False,
         return RunResult(sc.name, sc, times[:stopped.keep], _columns(w, rec, stopped.keep), wall, engine,
                          {**meta, "stopped": str(stopped), "stopped_at": stopped.time})
     return RunResult(sc.name, sc, times, _columns(w, rec), wall, engine, meta)
+
+
+def check_parameter(inst: str, var: Any, value: Any, where: str) -> None:
+    """The check resolve() applies to a [parameters] value (its FMI type), for callers that blame another
+    source (a command-line option)."""
+    _check_type(inst, var, value, where)
+
+
+def initialize(sc: Scenario, w: Wiring) -> None:
+    """What run() does before its first step (setupExperiment, parameters, initialization mode); an FMU that
+    refuses raises RunError as in run()."""
+    try:
+        _initialize(sc, w)
+    except FmuError as e:
+        raise RunError(f"{sc.name}: initialization failed: {e}") from None

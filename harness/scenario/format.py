@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError
+from ..suggest import path_hint
 from .schema import check_name, schema, validate
 
 COUPLINGS = tuple(schema()["$defs"]["experiment"]["properties"]["coupling"]["enum"])
@@ -61,6 +62,7 @@ class Scenario:
     max_record_bytes: int = MAX_RECORD_BYTES
     loop_tolerance: float = 1e-10                # algebraic loops: fixed-point iteration (harness.loops)
     loop_max_iterations: int = 100
+    variant: str | None = None            # the variant's name, for a file with [[variants]]
 
     @property
     def n_steps(self) -> int:
@@ -120,7 +122,7 @@ def load_raw(path: Path) -> dict:
         with open(path, "rb") as f:
             raw = tomllib.load(f)
     except FileNotFoundError:
-        raise ScenarioError(f"{path}: scenario file not found") from None
+        raise ScenarioError(f"{path}: scenario file not found{path_hint(path)}") from None
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: invalid TOML: {e}") from None
     except UnicodeDecodeError:

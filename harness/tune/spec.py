@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..scenario import split_name
+from ..suggest import hint
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,11 @@ class Gain:
     def bounds(self) -> tuple[float, float]:
         """Bounds in the search coordinate."""
         return (math.log10(self.low), math.log10(self.high)) if self.log else (self.low, self.high)
+
+    def coordinate(self, value: float) -> float:
+        """The search coordinate of a parameter value, clipped to the range."""
+        v = min(max(value, self.low), self.high)
+        return math.log10(v) if self.log else v
 
     def value(self, z: float) -> float:
         """Parameter value of search coordinate z (rounded to 4 significant digits: shippable gains)."""
@@ -48,6 +54,14 @@ class TuneSpec:
     case: str = "worst"                          # objective over the whole box, or at its nominal point
     nominal_limits: dict[str, float] = field(default_factory=dict)   # nominal-point metric <= limit
     base: dict[str, float] = field(default_factory=dict)   # nominal value of every box axis
+
+    def names(self) -> list[str]:
+        """The searched parameters."""
+        return [g.name for g in self.gains]
+
+    def start(self, shipped: dict[str, float]) -> list[float]:
+        """The search coordinates of the shipped gains (clipped to the ranges): differential evolution's x0."""
+        return [g.coordinate(shipped[g.name]) for g in self.gains]
 
     def fingerprint(self, extra: Any) -> str:
         """Hash of the definition plus `extra` (scenario table, FMU contents)."""
@@ -109,14 +123,26 @@ def parse_box(text: str) -> tuple[str, tuple[float, float]]:
     return name, (low, high)
 
 
-def parse_limit(text: str) -> tuple[str, float]:
+def check_metric(name: str, where: str) -> str:
+    """`name` if it is a metric of metrics.json (harness.results.outputs.METRIC_KEYS), else a ScenarioError
+    with the closest one."""
+    from ..results.outputs import METRIC_KEYS
+    keys = [k for k in METRIC_KEYS if k != "diverged_at"]
+    if name not in keys:
+        listing = f" (metrics: {', '.join(keys)})"
+        raise ScenarioError(f"{where}: unknown metric '{name}'" + (hint(name, keys) or listing))
+    return name
+
+
+def parse_limit(text: str, option: str = "--max") -> tuple[str, float]:
     """'overshoot=1.5': the worst case over the box of this metric must not exceed 1.5."""
     name, _, value = text.partition("=")
     if not name or not value:
-        raise ScenarioError(f"--max {text}: expected METRIC=LIMIT")
-    limit = _float(value, f"--max {text}")
+        raise ScenarioError(f"{option} {text}: expected METRIC=LIMIT")
+    check_metric(name, f"{option} {text}")
+    limit = _float(value, f"{option} {text}")
     if limit <= 0:
-        raise ScenarioError(f"--max {text}: the limit must be positive")
+        raise ScenarioError(f"{option} {text}: the limit must be positive")
     return name, limit
 
 
@@ -144,8 +170,10 @@ def from_strings(gains: list[str], box: list[str], limits: list[str], seeds: str
         raise ScenarioError(f"tune: --gain {dup[0]} is given twice")
     bx = dict(parse_box(b) for b in box)
     split_name(seed_param, f"--seed-param {seed_param}")
+    check_metric(objective, f"--objective {objective}")
     if interior < 0 or maxiter < 1 or popsize < 1:
         raise ScenarioError("tune: --interior must be >= 0, --maxiter and --popsize >= 1")
     return TuneSpec(gains=gs, box=bx, interior=interior, seeds=parse_seeds(seeds), seed_param=seed_param,
                     objective=objective, limits=dict(parse_limit(m) for m in limits), seed=seed, maxiter=maxiter,
-                    popsize=popsize, case=case, nominal_limits=dict(parse_limit(m) for m in nominal_limits or []))
+                    popsize=popsize, case=case,
+                    nominal_limits=dict(parse_limit(m, "--max-nominal") for m in nominal_limits or []))
