@@ -12,7 +12,7 @@ from .errors import HarnessError, ScenarioError
 from .isolation.runner import CRASH_EXIT_STATUS, HANG_GRACE, Crashed, Hung, Runner
 from .files import staged_dir
 from .fmu import Pool, read_description
-from .master import RunResult, resolve, run
+from .master import RunResult, run
 from .results.outputs import compute_metrics, table, write_json, write_run, write_text
 from .preflight import prepare, variant_label
 from .scenario.overrides import parameter_value
