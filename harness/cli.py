@@ -1,5 +1,5 @@
-"""Command line: python -m harness run | compare | check | info | ssp | container | sweep | tune
-(docs/harness-cli.md)."""
+"""Command line: python -m harness run | compare | check | info | ssp | container | sweep | tune | test |
+crosscheck (docs/harness-cli.md)."""
 from __future__ import annotations
 
 import argparse
@@ -210,6 +210,27 @@ def cmd_tune(a: argparse.Namespace) -> None:
               + ", ".join(f"{k} = {v:g}" for k, v in s["gains"].items()) + f"  ({a.out}/report.md)")
 
 
+def cmd_test(a: argparse.Namespace) -> int:
+    """harness test: check the scenarios' [expect] tables (or a cross-check folder); exit 1 when a check fails."""
+    from .testing.command import run_crosscheck_tests, run_tests
+    if a.crosscheck is not None:
+        if a.scenarios:
+            raise ScenarioError("--crosscheck DIR validates a folder; give no scenario files with it")
+        status = run_crosscheck_tests(a.crosscheck, junit=a.junit)
+    elif not a.scenarios:
+        raise ScenarioError("give scenario files to test (or --crosscheck DIR)")
+    else:
+        status = run_tests(a.scenarios, _overrides(a), engine=a.engine, quiet=a.quiet, out=a.out, force=a.force,
+                           junit=a.junit, update_reference=a.update_reference, plots=not a.no_plots)
+    return status
+
+
+def cmd_crosscheck(a: argparse.Namespace) -> None:
+    """harness crosscheck: each FMU of a scenario in the FMI cross-check layout (FMU, _ref.csv, _in.csv, _ref.opt)."""
+    from .testing.crosscheck import write_layout
+    write_layout(a.scenario, a.out, a.set, engine=a.engine, force=a.force)
+
+
 SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
             "experiment.stop_time=2); VALUE in TOML syntax; repeatable, applied after the variants")
 
@@ -322,18 +343,40 @@ def _parser() -> _Parser:
     t.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     t.add_argument("--quiet", action="store_true", help="no progress lines")
     t.set_defaults(fn=cmd_tune)
+    e = sub.add_parser("test", help="run scenarios and check their [expect] tables (PASS/FAIL per check; exit 1 "
+                                    "on a failure), or validate a cross-check folder")
+    e.add_argument("scenarios", nargs="*", metavar="scenario", help="scenario files (.toml) with [expect]")
+    e.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
+    e.add_argument("--junit", metavar="FILE", help="write JUnit XML: one testcase per check")
+    e.add_argument("--out", metavar="DIR", help="write each run's folder (report.html with the checks and tubes)")
+    e.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    e.add_argument("--update-reference", action="store_true",
+                   help="first rewrite every [expect.reference] file from this run (golden files)")
+    e.add_argument("--crosscheck", metavar="DIR", help="validate a cross-check model folder or a tree of them")
+    e.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="stepping loop")
+    e.add_argument("--quiet", action="store_true", help="no progress display")
+    e.add_argument("--no-plots", action="store_true", help="skip the PNG plots in --out")
+    e.set_defaults(fn=cmd_test)
+    x = sub.add_parser("crosscheck", help="write each FMU of a scenario in the FMI cross-check layout")
+    x.add_argument("scenario", help="scenario file (.toml) with one run")
+    x.add_argument("--out", required=True, metavar="DIR", help="output folder: one <Model>/ folder per FMU")
+    x.add_argument("--force", action="store_true", help="replace a non-empty output folder")
+    x.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
+    x.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="stepping loop")
+    x.set_defaults(fn=cmd_crosscheck)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 for bad input or a failed run, 130 after Ctrl-C)."""
+    """Entry point; returns the exit status (2 for bad input or a failed run, 130 after Ctrl-C; test: 1 when a
+    check fails)."""
     try:
         a = _parser().parse_args(argv)
-        a.fn(a)
+        status = a.fn(a) or 0
     except HarnessError as e:
         print(f"harness: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(("\n" if sys.stderr.isatty() else "") + "harness: interrupted", file=sys.stderr)   # after ^C / progress
         return 130
-    return 0
+    return status

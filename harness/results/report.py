@@ -155,13 +155,14 @@ RUN_PLOTS = ("tracking.png", "control.png", "filters.png", "hgo.png", "surfaces.
 
 # ---- the three reports ---------------------------------------------------------------------------------
 
-def run_report(out: Path, r: Any, metrics: dict[str, Any]) -> None:
-    """DIR/report.html of one run: metrics, the plots in DIR, the scenario as run, the FMUs."""
+def run_report(out: Path, r: Any, metrics: dict[str, Any], extra: Iterable[str] = ()) -> None:
+    """DIR/report.html of one run: metrics, the plots in DIR, the scenario as run, the FMUs; `extra` HTML
+    sections (harness test: the checks and tolerance tubes) come after the run line."""
     sc = r.scenario
     status = f"<p>diverged: {_e(r.meta['diverged'])}</p>" if "diverged" in r.meta else ""
     sections = [f"<p>{_e(sc.description)}</p>" if sc.description else "", status,
                 f"<p>{sc.n_steps} steps of {sc.step:g} s to {sc.stop_time:g} s, {_e(sc.coupling)} coupling, "
-                f"{_e(r.engine)} loop, {r.wall_time:.3g} s wall-clock</p>",
+                f"{_e(r.engine)} loop, {r.wall_time:.3g} s wall-clock</p>", *extra,
                 "<h2>Metrics</h2>" + metrics_table([(r.name, metrics)]),
                 "<h2>Plots</h2>" + "".join(image(out / p) for p in RUN_PLOTS),
                 "<h2>Scenario as run</h2><pre>" + _e(to_toml(scenario_table(sc))) + "</pre>",

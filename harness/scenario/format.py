@@ -55,6 +55,7 @@ class Scenario:
     on_divergence: str = "error"
     source_file: Path | None = None
     max_record_bytes: int = MAX_RECORD_BYTES
+    expect: dict[str, Any] = field(default_factory=dict)      # [expect]: checked by harness.testing
 
     @property
     def n_steps(self) -> int:
@@ -198,4 +199,4 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
     return Scenario(name=name, description=str(raw.get("description", "")), fmus=fmus, connections=conns,
                     sources=dict(sources), start_time=start, stop_time=stop, step=step, coupling=coupling,
                     record_every=every, record=rec, metrics=dict(metrics), divergence_bound=bound,
-                    on_divergence=on_div, max_record_bytes=limit)
+                    on_divergence=on_div, max_record_bytes=limit, expect=dict(_table(raw, "expect", where)))

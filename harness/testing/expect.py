@@ -1,0 +1,264 @@
+"""The checks of a scenario's [expect] table (docs/ci-testing.md) and their evaluation against a run.
+
+A run's checks are known before it runs (the pytest plugin collects them as items): `status`, one per
+metric bound (`settling_time`), per edge bound (`edge2.overshoot`), per signal bound (`plant.y.max[5:10]`,
+`plant.y.at[4]`) and one per reference variable (`reference.plant.y`). Every check gives an Outcome whose
+line holds the numbers: "PASS paper_step settling_time 0.754 s <= 1 s".
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..scenario import Scenario
+from ..scenario.schema import unknown_message
+from .tube import TubeResult, compare
+
+STATUSES = ("finished", "stopped", "diverged")
+EDGE_METRICS = ("rise_time", "settling_time", "overshoot")
+
+
+@dataclass
+class Check:
+    """One expectation of one run."""
+    run: str
+    name: str                       # the item name: letters, digits, '_', '.', ':', '[', ']', '-'
+    kind: str                       # status | metric | edge | signal | reference
+    spec: dict[str, Any]
+
+
+@dataclass
+class RunOutcome:
+    """What a run produced for its checks: status, recorded columns (None if it stopped), metrics."""
+    status: str
+    message: str = ""
+    time: np.ndarray | None = None
+    columns: dict[str, np.ndarray] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Outcome:
+    """Result of one check: pass/fail and the line with its numbers (tube: the comparison, for the report)."""
+    check: Check
+    passed: bool
+    text: str
+    tube: TubeResult | None = None
+    reference: tuple[np.ndarray, np.ndarray] | None = None
+
+    @property
+    def line(self) -> str:
+        return f"{'PASS' if self.passed else 'FAIL'} {self.check.run} {self.check.name} {self.text}"
+
+
+def _g(x: float) -> str:
+    """A time or bound for an item name: 5, 0.5, 1e-05."""
+    return f"{x:g}"
+
+
+def _num(x: Any) -> str:
+    return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.4g}"
+
+
+def _known_metrics() -> list[str]:
+    from ..results.outputs import METRIC_KEYS
+    return list(METRIC_KEYS)
+
+
+def reference_path(sc: Scenario) -> Path:
+    """The reference file of a run's [expect.reference], relative to its scenario file."""
+    base = sc.source_file.parent if sc.source_file else Path.cwd()
+    return base / sc.expect["reference"]["file"]
+
+
+def checks(sc: Scenario) -> list[Check]:
+    """The checks of a run's [expect] (empty if it has none); a value the schema cannot judge (an unknown
+    metric, a window that ends before it starts, a signal check of two kinds) is a one-line ScenarioError."""
+    ex = sc.expect
+    if not ex:
+        return []
+    where = f"{sc.source_file or sc.name} [expect]" + (f" (run {sc.name})" if sc.source_file else "")
+    out = [Check(sc.name, "status", "status", {"allowed": list(dict.fromkeys(ex.get("status", ["finished"])))})]
+    known = _known_metrics()
+    for key, bound in ex.get("metrics", {}).items():
+        if key not in known:
+            raise ScenarioError(unknown_message(f"{where} [metrics]", "metric", key, known))
+        _check_bound(bound, f"{where} [metrics] {key}")
+        out.append(Check(sc.name, key, "metric", {"metric": key, **bound}))
+    for edge, table in ex.get("edges", {}).items():
+        for key, bound in table.items():
+            _check_bound(bound, f"{where} [edges.{edge}] {key}")
+            out.append(Check(sc.name, f"edge{edge}.{key}", "edge", {"edge": int(edge), "metric": key, **bound}))
+    for i, s in enumerate(ex.get("signals", [])):
+        out += _signal_checks(sc, s, f"{where} signals[{i}]")
+    ref = ex.get("reference")
+    if ref is not None:
+        for var, tol in ref["variables"].items():
+            spec = {"variable": var, "abs_tol": float(tol.get("abs_tol", ref.get("abs_tol", 0.0))),
+                    "rel_tol": float(tol.get("rel_tol", ref.get("rel_tol", 1e-3))),
+                    "time_tol": float(ref.get("time_tol", 0.0)), "file": str(reference_path(sc))}
+            out.append(Check(sc.name, f"reference.{var}", "reference", spec))
+    names = [c.name for c in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ScenarioError(f"{where}: the check {dup[0]} is given twice")
+    return out
+
+
+def _check_bound(bound: dict, where: str) -> None:
+    if "min" in bound and "max" in bound and bound["min"] > bound["max"]:
+        raise ScenarioError(f"{where}: min {bound['min']:g} is above max {bound['max']:g}")
+
+
+def _signal_checks(sc: Scenario, s: dict, where: str) -> list[Check]:
+    var = s["variable"]
+    if "at" in s or "value" in s or "tol" in s:
+        if not all(k in s for k in ("at", "value", "tol")) or any(k in s for k in ("min", "max", "from", "to")):
+            raise ScenarioError(f"{where}: a value check needs 'at', 'value' and 'tol' (and no min/max/from/to)")
+        return [Check(sc.name, f"{var}.at[{_g(s['at'])}]", "signal", dict(s))]
+    if "min" not in s and "max" not in s:
+        raise ScenarioError(f"{where}: give 'min' and/or 'max' over a window, or 'at', 'value' and 'tol'")
+    t0, t1 = float(s.get("from", sc.start_time)), float(s.get("to", sc.stop_time))
+    if t1 < t0:
+        raise ScenarioError(f"{where}: the window ends (to = {t1:g}) before it starts (from = {t0:g})")
+    window = f"[{_g(t0)}:{_g(t1)}]"
+    return [Check(sc.name, f"{var}.{side}{window}", "signal", {"variable": var, "from": t0, "to": t1, side: s[side]})
+            for side in ("min", "max") if side in s]
+
+
+# ---- evaluation -----------------------------------------------------------------------------------------
+
+def evaluate(check: Check, run: RunOutcome) -> Outcome:
+    """The outcome of one check against what the run produced."""
+    if check.kind == "status":
+        allowed = check.spec["allowed"]
+        ok = run.status in allowed
+        why = f": {run.message}" if run.message and not ok else ""
+        return Outcome(check, ok, f"{run.status} (allowed: {', '.join(allowed)}){why}")
+    if run.time is None:
+        return Outcome(check, False, f"not measured: the run {run.status}: {run.message}")
+    if check.kind in ("metric", "edge"):
+        return _bound_outcome(check, run)
+    if check.kind == "signal":
+        return _signal_outcome(check, run)
+    return reference_outcome(check, run.time, run.columns)
+
+
+def _within(value: Any, spec: dict, unit: str = "") -> tuple[bool, str]:
+    """Whether a number meets min/max of `spec`, and the comparison as text ("0.754 s <= 1 s")."""
+    u = f" {unit}" if unit and unit != "1" else ""
+    if value is None or not isinstance(value, (int, float)) or not math.isfinite(value):
+        bounds = " and ".join(f"{'>=' if k == 'min' else '<='} {spec[k]:g}{u}" for k in ("min", "max") if k in spec)
+        return False, f"{_num(value)} (not reached; must be {bounds})"
+    parts, ok = [], True
+    for key, good_op, bad_op in (("min", ">=", "<"), ("max", "<=", ">")):
+        if key in spec:
+            good = value >= spec[key] if key == "min" else value <= spec[key]
+            ok &= good
+            parts.append(f"{_num(value)}{u} {good_op if good else bad_op} {spec[key]:g}{u}")
+    return ok, ", ".join(parts)
+
+
+def _bound_outcome(check: Check, run: RunOutcome) -> Outcome:
+    key = check.spec["metric"]
+    unit = run.metrics.get("units", {}).get(key, "")
+    if check.kind == "edge":
+        edges = run.metrics.get("edges", [])
+        n = check.spec["edge"]
+        if n == 1 and not edges and key in run.metrics:
+            value = run.metrics[key]                     # a single step: the run's metrics are edge 1's
+        elif n > len(edges):
+            return Outcome(check, False, f"the reference has {max(1, len(edges))} edge(s), not {n}")
+        else:
+            value = edges[n - 1].get(key)
+    elif key not in run.metrics:
+        return Outcome(check, False, "not computed for this run (its [metrics] roles do not give it)")
+    else:
+        value = run.metrics[key]
+    ok, text = _within(value, check.spec, unit)
+    return Outcome(check, ok, text)
+
+
+def _column(run: RunOutcome, var: str) -> np.ndarray | None:
+    return run.columns.get(var)
+
+
+def _signal_outcome(check: Check, run: RunOutcome) -> Outcome:
+    s, var = check.spec, check.spec["variable"]
+    y = _column(run, var)
+    if y is None:
+        return Outcome(check, False, f"{var} is not recorded (add it to [record] variables)")
+    t = run.time
+    if "at" in s:
+        if len(t) == 0 or not t[0] <= s["at"] <= t[-1]:
+            return Outcome(check, False, f"t = {s['at']:g} s is outside the recorded time")
+        v = float(np.interp(s["at"], t, y))
+        dev = abs(v - s["value"])
+        ok = dev <= s["tol"]
+        return Outcome(check, ok, f"{v:.7g} at t = {s['at']:g} s, |{v:.7g} - {s['value']:g}| = {dev:.3g} "
+                                  f"{'<=' if ok else '>'} {s['tol']:g}")
+    sel = (t >= s["from"] - 1e-9) & (t <= s["to"] + 1e-9)
+    if not sel.any():
+        return Outcome(check, False, f"no recorded point in [{s['from']:g}, {s['to']:g}] s")
+    side = "min" if "min" in s else "max"
+    values = y[sel]
+    k = int(np.argmin(values) if side == "min" else np.argmax(values))
+    v, at = float(values[k]), float(t[sel][k])
+    ok = (v >= s["min"]) if side == "min" else (v <= s["max"])
+    op = (">=" if ok else "<") if side == "min" else ("<=" if ok else ">")
+    return Outcome(check, ok and bool(np.all(np.isfinite(values))),
+                   f"{side} {v:.7g} at t = {at:.4g} s {op} {s[side]:g} over [{s['from']:g}, {s['to']:g}] s")
+
+
+def read_reference(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """A reference CSV (header row of names, quoted or not; 'time' first): (time, {name: column})."""
+    from fmpy.util import read_csv
+    try:
+        data = read_csv(str(path))
+    except FileNotFoundError:
+        raise FileNotFoundError(path) from None
+    except (OSError, ValueError, IndexError) as e:
+        raise ScenarioError(f"{path}: not a reference CSV (a header of names, then numeric rows): {e}") from None
+    names = list(data.dtype.names)
+    if not names or names[0] != "time":
+        raise ScenarioError(f"{path}: the first column must be 'time', not {names[0] if names else 'nothing'!r}")
+    t = np.asarray(data["time"], dtype=float)
+    if np.any(np.diff(t) < 0):
+        raise ScenarioError(f"{path}: time must not decrease")
+    return t, {n: np.asarray(data[n], dtype=float) for n in names[1:]}
+
+
+def reference_outcome(check: Check, time: np.ndarray, columns: dict[str, np.ndarray],
+                      what: str = "the run") -> Outcome:
+    """A result column against its reference file's column, compared with the tolerance tube."""
+    s, var = check.spec, check.spec["variable"]
+    path = Path(s["file"])
+    try:
+        t_ref, ref = read_reference(path)
+    except FileNotFoundError:
+        return Outcome(check, False, f"reference file {path} not found (write it with harness test "
+                                     "--update-reference)")
+    except ScenarioError as e:
+        return Outcome(check, False, str(e))
+    if var not in ref:
+        return Outcome(check, False, f"{var} is not in the reference file {path} (it has: {', '.join(ref) or 'none'})")
+    if var not in columns:
+        return Outcome(check, False, f"{var} is not in {what} (not recorded)")
+    tube = compare(time, columns[var], t_ref, ref[var], s["abs_tol"], s["rel_tol"], s["time_tol"])
+    tol = f"abs {s['abs_tol']:g}, rel {s['rel_tol']:g}, time {s['time_tol']:g} s"
+    if tube.coverage:
+        return Outcome(check, False, f"{tube.coverage} (tube {tol})", tube, (t_ref, ref[var]))
+    if tube.passed:
+        text = (f"{len(tube.time)} points inside the tube ({tol}); max deviation {tube.max_deviation:.3g} at "
+                f"t = {tube.max_deviation_time:.4g} s, tube {tube.half_width:.3g}")
+        return Outcome(check, True, text, tube, (t_ref, ref[var]))
+    excess, at, v, lo, hi = tube.worst()
+    text = (f"{tube.n_outside} of {len(tube.time)} points outside the tube ({tol}); max deviation "
+            f"{tube.max_deviation:.3g} at t = {tube.max_deviation_time:.4g} s, tube {tube.half_width:.3g}; worst "
+            f"{_num(v)} at t = {at:.4g} s is {excess:.3g} outside [{_num(lo)}, {_num(hi)}]")
+    return Outcome(check, False, text, tube, (t_ref, ref[var]))

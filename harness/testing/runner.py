@@ -1,0 +1,110 @@
+"""Running a scenario's runs for their [expect] checks: status, metrics, reference files (golden files)."""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..files import write_atomic
+from ..scenario import Scenario, load
+from .expect import Check, Outcome, RunOutcome, checks, evaluate, reference_path
+
+
+@dataclass
+class TestRun:
+    """One run of a scenario file that has expectations, and its checks."""
+    scenario: Scenario
+    checks: list[Check]
+
+
+def collect(files: list[str | Path], overrides: list[str]) -> list[TestRun]:
+    """Every run with an [expect] table of the scenario files, with its checks (validated, nothing run).
+    A file without any [expect] is bad input, as are two runs of one name."""
+    out: list[TestRun] = []
+    for f in files:
+        runs = [TestRun(sc, checks(sc)) for sc in load(f, overrides)]
+        runs = [r for r in runs if r.checks]
+        if not runs:
+            raise ScenarioError(f"{f}: no [expect] table (nothing to test; docs/ci-testing.md)")
+        out += runs
+    names = [r.scenario.name for r in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ScenarioError(f"two runs are named {dup[0]}: give the variants distinct names")
+    return out
+
+
+def needed(sc: Scenario) -> list[str]:
+    """The variables the [expect] of a run reads (signal and reference checks)."""
+    ex = sc.expect
+    names = [s["variable"] for s in ex.get("signals", [])]
+    names += list(ex.get("reference", {}).get("variables", {}))
+    return list(dict.fromkeys(names))
+
+
+def with_recording(sc: Scenario) -> Scenario:
+    """The scenario with the variables its checks read added to an explicit [record] list."""
+    if sc.record is None:
+        return sc
+    missing = [v for v in needed(sc) if v not in sc.record]
+    if not missing:
+        return sc
+    out = copy.copy(sc)
+    out.record = list(sc.record) + missing
+    return out
+
+
+def execute(sc: Scenario, pool, engine: str = "auto", progress: bool = False):
+    """Run one scenario for its checks: (RunOutcome, RunResult or None when the run stopped).
+
+    A run that diverges is 'diverged' (with on_divergence = "record" its recording up to there is measured);
+    an FMU error, a timeout or a failed initialization is 'stopped'. Scenario errors propagate (bad input)."""
+    from ..errors import RunError
+    from ..master import Diverged, run
+    from ..results.outputs import compute_metrics, metric_units_of
+    try:
+        r = run(with_recording(sc), pool, engine=engine, progress=progress)
+    except Diverged as e:
+        return RunOutcome("diverged", str(e)), None
+    except RunError as e:
+        return RunOutcome("stopped", str(e)), None
+    m = compute_metrics(r)
+    m.setdefault("units", metric_units_of(r, m))
+    status = "diverged" if "diverged" in r.meta else "finished"
+    return RunOutcome(status, str(r.meta.get("diverged", "")), r.time, r.columns, m), r
+
+
+def write_reference(sc: Scenario, run: RunOutcome) -> str:
+    """Write the run's [expect.reference] file from this run (the variables named there, one row every
+    `interval` seconds): the golden file. Returns a line saying what was written."""
+    ref = sc.expect["reference"]
+    path = reference_path(sc)
+    if run.time is None:
+        raise ScenarioError(f"{sc.name}: the run {run.status} ({run.message}); no reference written to {path}")
+    names = list(ref["variables"])
+    missing = [n for n in names if n not in run.columns]
+    if missing:
+        raise ScenarioError(f"{sc.name}: {missing[0]} is not recorded; no reference written to {path}")
+    rows = np.arange(len(run.time))
+    if "interval" in ref:
+        dt = sc.step * sc.record_every
+        stride = ref["interval"] / dt
+        if abs(stride - round(stride)) > 1e-6 * stride or round(stride) < 1:
+            raise ScenarioError(f"{sc.source_file} [expect.reference]: interval {ref['interval']:g} s is not a "
+                                f"multiple of the recorded spacing {dt:g} s (step x record_every)")
+        rows = rows[::int(round(stride))]
+        if rows[-1] != len(run.time) - 1:
+            rows = np.append(rows, len(run.time) - 1)         # the last point (stop time) always
+    data = np.column_stack([run.time[rows]] + [run.columns[n][rows] for n in names])
+    header = ",".join(f'"{n}"' for n in ["time", *names])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_atomic(path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g"))
+    return f"wrote {path} ({len(names)} variable{'s' if len(names) != 1 else ''}, {len(rows)} rows)"
+
+
+def run_checks(test: TestRun, run: RunOutcome) -> list[Outcome]:
+    """Every check of a run evaluated."""
+    return [evaluate(c, run) for c in test.checks]
