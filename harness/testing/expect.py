@@ -98,6 +98,9 @@ def checks(sc: Scenario) -> list[Check]:
         out += _signal_checks(sc, s, f"{where} signals[{i}]")
     ref = ex.get("reference")
     if ref is not None:
+        for key in ("file", "variables"):
+            if key not in ref:
+                raise ScenarioError(f"{where} [reference]: '{key}' is missing")
         for var, tol in ref["variables"].items():
             spec = {"variable": var, "abs_tol": float(tol.get("abs_tol", ref.get("abs_tol", 0.0))),
                     "rel_tol": float(tol.get("rel_tol", ref.get("rel_tol", 1e-3))),
