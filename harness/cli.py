@@ -228,7 +228,7 @@ def cmd_test(a: argparse.Namespace) -> int:
 def cmd_crosscheck(a: argparse.Namespace) -> None:
     """harness crosscheck: each FMU of a scenario in the FMI cross-check layout (FMU, _ref.csv, _in.csv, _ref.opt)."""
     from .testing.crosscheck import write_layout
-    write_layout(a.scenario, a.out, a.set, engine=a.engine, force=a.force)
+    write_layout(a.scenario, a.out, a.set, engine=a.engine, force=a.force, variant=a.variant)
 
 
 SET_HELP = ("override a parameter (INSTANCE.PARAM=VALUE) or an [experiment] key (experiment.KEY=VALUE, e.g. "
@@ -360,6 +360,7 @@ def _parser() -> _Parser:
     x = sub.add_parser("crosscheck", help="write each FMU of a scenario in the FMI cross-check layout")
     x.add_argument("scenario", help="scenario file (.toml) with one run")
     x.add_argument("--out", required=True, metavar="DIR", help="output folder: one <Model>/ folder per FMU")
+    x.add_argument("--variant", help="the run to write, for a scenario with [[variants]]")
     x.add_argument("--force", action="store_true", help="replace a non-empty output folder")
     x.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE", help=SET_HELP)
     x.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="stepping loop")

@@ -60,7 +60,7 @@ def _real(md, causality: str) -> list[str]:
 
 
 def write_layout(scenario: str, out: str, overrides: list[str], engine: str = "auto", force: bool = False,
-                 say=print) -> None:
+                 variant: str | None = None, say=print) -> None:
     """Write every FMU of a one-run scenario in the cross-check layout into out/<Model>/.
 
     The scenario runs with Jacobi coupling (each FMU sees its inputs at t_n held over the step: exactly what
@@ -70,8 +70,13 @@ def write_layout(scenario: str, out: str, overrides: list[str], engine: str = "a
     from ..fmu import Pool, read_description
     from ..master import run
     scs = load(scenario, overrides)
+    if variant is not None:
+        names = [s.name for s in scs]
+        scs = [s for s in scs if s.name == variant]
+        if not scs:
+            raise ScenarioError(f"{scenario}: no variant named {variant!r} (runs: {', '.join(names)})")
     if len(scs) != 1:
-        raise ScenarioError(f"{scenario}: has {len(scs)} variants; give a scenario with one run (or --set)")
+        raise ScenarioError(f"{scenario}: has {len(scs)} variants; choose one with --variant")
     sc = scs[0]
     mds = {n: read_description(f.path) for n, f in sc.fmus.items()}
     models: dict[str, str] = {}
