@@ -83,7 +83,11 @@ def checks(sc: Scenario) -> list[Check]:
     if not ex:
         return []
     where = f"{sc.source_file or sc.name} [expect]" + (f" (run {sc.name})" if sc.source_file else "")
-    out = [Check(sc.name, "status", "status", {"allowed": list(dict.fromkeys(ex.get("status", ["finished"])))})]
+    allowed = list(dict.fromkeys(ex.get("status", ["finished"])))
+    for s in allowed:
+        if s not in STATUSES:
+            raise ScenarioError(unknown_message(f"{where} [status]", "status", s, list(STATUSES)))
+    out = [Check(sc.name, "status", "status", {"allowed": allowed})]
     known = _known_metrics()
     for key, bound in ex.get("metrics", {}).items():
         if key not in known:
