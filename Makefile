@@ -208,12 +208,13 @@ FAST := not slow and not dask and not interop and not wine and not fuzz
 check: fmus $(IMPORTERS)
 	$(PY) -m pytest -q -n 2 -m "$(FAST)" tests
 
+# scenarios: the [expect] claims of the shipped scenarios, one item per check (the pytest plugin, docs/ci-testing.md).
 # -rs: a test skipped for a missing tool (wine, clang, ECOS's libtbb12) says so in one line. The suite runs
 # on PYTEST_WORKERS processes (pytest-xdist): most tests wait on FMU calls, Dask or wine subprocesses.
 HAVE_CLANG := $(shell command -v clang 2>/dev/null)
 PYTEST_WORKERS ?= 3
 test: fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
-	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal tests
+	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal tests scenarios
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
 $(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/export/ssp.py $(FMUS)
