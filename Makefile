@@ -213,8 +213,9 @@ check: fmus $(IMPORTERS)
 # on PYTEST_WORKERS processes (pytest-xdist): most tests wait on FMU calls, Dask or wine subprocesses.
 HAVE_CLANG := $(shell command -v clang 2>/dev/null)
 PYTEST_WORKERS ?= 3
+PYTEST_ARGS ?=          # e.g. make test PYTEST_ARGS=--junitxml=results/junit.xml (CI annotations)
 test: fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
-	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal tests scenarios
+	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal $(PYTEST_ARGS) tests scenarios
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
 $(BUILD)/ssp/GlueDosingClosedLoop.ssp: scenarios/paper_step.toml harness/export/ssp.py $(FMUS)
