@@ -117,9 +117,11 @@ def _check_one(path: str, overrides: list[str]) -> int:
     if "sweep" in raw:
         from .sweep.definition import parse
         parse(raw["sweep"], path)
+    from .testing.expect import checks
     pool = Pool()
     try:
         for sc in scs:
+            checks(sc)                                           # the values of [expect]
             w = resolve(sc, pool)
             check_record_size(sc, len(w.rec))
     finally:

@@ -7,6 +7,24 @@ from pathlib import Path
 
 from fmuutil import FMU_DIR, ROOT
 
+# the closed loop plant <-> controller with yd = 10 L/min and the metric roles (after the [fmus] tables)
+WIRING = """
+[[connections]]
+from = "plant.y_meas"
+to = "controller.y"
+[[connections]]
+from = "controller.u"
+to = "plant.u"
+[sources]
+"controller.yd" = { type = "constant", value = 10.0 }
+[record]
+variables = ["plant.y", "controller.u", "controller.yd"]
+[metrics]
+output = "plant.y"
+reference = "controller.yd"
+control = "controller.u"
+"""
+
 PLANT_PID = f"""
 name = "plant_pid"
 [experiment]
@@ -17,21 +35,7 @@ coupling = "jacobi"
 path = "{FMU_DIR / 'GlueDosingPlant.fmu'}"
 [fmus.controller]
 path = "{FMU_DIR / 'Pid.fmu'}"
-[[connections]]
-from = "plant.y_meas"
-to = "controller.y"
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-[sources]
-"controller.yd" = {{ type = "constant", value = 10.0 }}
-[record]
-variables = ["plant.y", "controller.u", "controller.yd"]
-[metrics]
-output = "plant.y"
-reference = "controller.yd"
-control = "controller.u"
-"""
+""" + WIRING
 
 
 def write(tmp: Path, text: str, name: str = "s.toml") -> Path:

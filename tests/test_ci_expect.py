@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from fmuutil import FMU_DIR
-from harness_util import cli, write
+from harness_util import WIRING, cli, write
 
 # the paper loop of scenarios/paper_step.toml, 3 s (settled at 0.754 s), recorded every 1 ms
 LOOP = f"""
@@ -24,21 +24,7 @@ path = "{FMU_DIR / 'GlueDosingPlant.fmu'}"
 parameters = {{ disturbance = 1 }}
 [fmus.controller]
 path = "{FMU_DIR / 'HgoSmcDsc.fmu'}"
-[[connections]]
-from = "plant.y_meas"
-to = "controller.y"
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-[sources]
-"controller.yd" = {{ type = "constant", value = 10.0 }}
-[record]
-variables = ["plant.y", "controller.yd", "controller.u"]
-[metrics]
-output = "plant.y"
-reference = "controller.yd"
-control = "controller.u"
-"""
+""" + WIRING
 
 PASSING = """
 [expect]
@@ -209,3 +195,21 @@ def test_diverged_run_status(tmp_path, status, ok):
     p = cli("test", str(write(tmp_path, text + extra)))
     assert p.returncode == ok, p.stdout + p.stderr
     assert "loop status diverged" in p.stdout
+
+
+def test_check_command_validates_expect_without_running(tmp_path):
+    p = cli("check", str(write(tmp_path, LOOP + "[expect.metrics]\novershot = { max = 1.0 }\n")))
+    assert p.returncode == 2 and "unknown metric 'overshot' (did you mean 'overshoot'?)" in p.stderr
+    assert cli("check", *(f"scenarios/{s}.toml" for s in ("paper_step", "practical_10ms"))).returncode == 0
+
+
+def test_stopped_run_is_a_failed_status_not_bad_input(tmp_path):
+    # g = 0 is refused by the controller (eq. 16 divides by g): the run stops in initialization
+    p = cli("test", str(write(tmp_path, LOOP + PASSING)), "--set", "controller.g=0")
+    assert p.returncode == 1
+    lines = _lines(p.stdout)
+    assert lines["status"].startswith("FAIL loop status stopped (allowed: finished): loop: initialization failed")
+    assert lines["settling_time"] == "FAIL loop settling_time not measured: the run stopped (see its status check)"
+    text = LOOP + PASSING.replace('status = ["finished"]', 'status = ["stopped"]')
+    p = cli("test", str(write(tmp_path, text)), "--set", "controller.g=0")
+    assert "PASS loop status stopped (allowed: stopped)" in p.stdout

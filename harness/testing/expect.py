@@ -148,7 +148,7 @@ def evaluate(check: Check, run: RunOutcome) -> Outcome:
         why = f": {run.message}" if run.message and not ok else ""
         return Outcome(check, ok, f"{run.status} (allowed: {', '.join(allowed)}){why}")
     if run.time is None:
-        return Outcome(check, False, f"not measured: the run {run.status}: {run.message}")
+        return Outcome(check, False, f"not measured: the run {run.status} (see its status check)")
     if check.kind in ("metric", "edge"):
         return _bound_outcome(check, run)
     if check.kind == "signal":
