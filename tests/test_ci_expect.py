@@ -4,7 +4,6 @@ golden files, report.html with the tube; the numbers come from docs/findings.md'
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -160,7 +159,8 @@ def test_reference_variable_missing_from_the_run_is_bad_input(tmp_path):
 
 def test_bad_input_exits_2_with_one_line(tmp_path):
     cases = {
-        "[expect.metrics]\nsettling_tme = { max = 1.0 }\n": "unknown metric 'settling_tme' (did you mean 'settling_time'?)",
+        "[expect.metrics]\nsettling_tme = { max = 1.0 }\n":
+            "unknown metric 'settling_tme' (did you mean 'settling_time'?)",
         "[expect]\nstatuss = [\"finished\"]\n": "unknown key 'statuss'",
         "[expect.metrics]\nsse = { max = 1.0, min = 2.0 }\n": "min 2 is above max 1",
         "[[expect.signals]]\nvariable = \"plant.y\"\nat = 1.0\n": "a value check needs 'at', 'value' and 'tol'",

@@ -19,6 +19,15 @@ def _write_run(folder: Path, r, metrics: dict, outcomes: list[Outcome], plots: b
     run_report(folder, r, metrics, extra=sections(folder, outcomes, plots))
 
 
+def _write_summary(folder: Path, measured: dict[str, dict], outcomes: list[Outcome]) -> None:
+    """The folder's comparison.md/.json (the metrics of every run, as `compare` writes them) and checks.txt
+    (every PASS/FAIL line)."""
+    from ..results.outputs import table, write_json, write_text
+    write_text(folder / "comparison.md", table(list(measured.items())))
+    write_json(folder / "comparison.json", measured)
+    write_text(folder / "checks.txt", "".join(o.line + "\n" for o in outcomes))
+
+
 def run_tests(files: list[str], overrides: list[str], engine: str = "auto", quiet: bool = False,
               out: str | None = None, force: bool = False, junit: str | None = None,
               update_reference: bool = False, plots: bool = True,
@@ -35,6 +44,7 @@ def run_tests(files: list[str], overrides: list[str], engine: str = "auto", quie
     tests = collect(files, overrides)                      # every file validated before anything runs
     outcomes: list[Outcome] = []
     seconds: dict[str, float] = {}
+    measured: dict[str, dict] = {}
     pool = Pool()
     try:
         with (staged_dir(Path(out), force=force) if out else nullcontext()) as folder:
@@ -52,6 +62,9 @@ def run_tests(files: list[str], overrides: list[str], engine: str = "auto", quie
                 outcomes += done
                 if folder is not None and result is not None:
                     _write_run(folder / sc.name, result, run.metrics, done, plots)
+                    measured[sc.name] = run.metrics
+            if folder is not None:
+                _write_summary(folder, measured, outcomes)
     finally:
         pool.close()
     if junit:

@@ -11,36 +11,36 @@ from .expect import Outcome
 
 
 def tube_plot(path: Path, o: Outcome) -> None:
-    """tube_<variable>.png: reference, tube (shaded), result, and every point outside in red."""
+    """tube_<variable>.png: top, the reference, the tube (shaded) and the result; bottom, the same relative to
+    the reference (result - reference inside the tube's edges - reference), every point outside in red."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from ..results.plots import save_figure
     tube, (t_ref, y_ref) = o.tube, o.reference
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.fill_between(tube.time, tube.lower, tube.upper, color="tab:green", alpha=0.25, step=None, label="tube")
+    at = np.interp(tube.time, t_ref, y_ref)
+    bad = tube.outside
+    fig, (ax, dx) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, height_ratios=(3, 2))
+    ax.fill_between(tube.time, tube.lower, tube.upper, color="tab:green", alpha=0.3, label="tube")
     ax.plot(t_ref, y_ref, color="tab:green", lw=1, label="reference")
     ax.plot(tube.time, tube.value, color="tab:blue", lw=1, label="result")
-    bad = tube.outside
+    dx.fill_between(tube.time, tube.lower - at, tube.upper - at, color="tab:green", alpha=0.3, label="tube")
+    dx.plot(tube.time, tube.value - at, color="tab:blue", lw=1, label="result - reference")
     if bad.any():
-        ax.plot(tube.time[bad], tube.value[bad], "o", color="tab:red", ms=3,
-                label=f"outside the tube ({int(bad.sum())} points)")
-        # zoom on the failing stretch (with some context) when it is short
+        label = f"outside the tube ({int(bad.sum())} of {len(bad)} points)"
+        ax.plot(tube.time[bad], tube.value[bad], "o", color="tab:red", ms=3, label=label)
+        dx.plot(tube.time[bad], (tube.value - at)[bad], "o", color="tab:red", ms=3)
         t0, t1 = float(tube.time[bad][0]), float(tube.time[bad][-1])
-        span = max(t1 - t0, 1e-9)
-        if span < 0.3 * (tube.time[-1] - tube.time[0]):
-            ax.set_xlim(t0 - 2 * span - 1e-3, t1 + 2 * span + 1e-3)
-            sel = (tube.time >= t0 - 2 * span - 1e-3) & (tube.time <= t1 + 2 * span + 1e-3)
-            vals = np.concatenate([tube.value[sel], tube.lower[sel], tube.upper[sel]])
-            vals = vals[np.isfinite(vals)]
-            if vals.size:
-                pad = 0.1 * max(vals.max() - vals.min(), 1e-12)
-                ax.set_ylim(vals.min() - pad, vals.max() + pad)
-    ax.set_xlabel("time [s]")
+        pad = max(t1 - t0, 1e-3 * (tube.time[-1] - tube.time[0]))
+        if t1 - t0 < 0.3 * (tube.time[-1] - tube.time[0]):      # a short failing stretch: zoom on it
+            ax.set_xlim(max(tube.time[0], t0 - pad), min(tube.time[-1], t1 + pad))
+    dx.set_xlabel("time [s]")
     ax.set_ylabel(o.check.spec["variable"])
+    dx.set_ylabel("minus the reference")
     ax.set_title(f"{o.check.run} {o.check.name}: {'PASS' if o.passed else 'FAIL'}")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
+    for a in (ax, dx):
+        a.legend(loc="best", fontsize=8)
+        a.grid(alpha=0.3)
     save_figure(fig, path)
 
 

@@ -2,8 +2,8 @@
 
 Each reference point (t_i, y_i) gets a value tolerance d_i = abs_tol + rel_tol * |y_i|; the tube's upper
 edge U(t) is the largest y_i + d_i (the piecewise-linear curve through those nodes) within [t - time_tol,
-t + time_tol], the lower edge L(t) the smallest y_i - d_i. The result, linearly interpolated at each reference row t, passes there when L(t) <= y(t) <= U(t).
-Widening in time is what lets a jump (two reference rows at one time, or a steep edge) move by up to time_tol
+t + time_tol], the lower edge L(t) the smallest y_i - d_i. The result, linearly interpolated at each reference
+row t, passes there when L(t) <= y(t) <= U(t). Widening in time is what lets a jump (two reference rows at one time, or a steep edge) move by up to time_tol
 without failing, while a value error anywhere stays a failure.
 """
 from __future__ import annotations
