@@ -61,7 +61,8 @@ def execute(sc: Scenario, pool, engine: str = "auto", progress: bool = False):
     """Run one scenario for its checks: (RunOutcome, RunResult or None when the run stopped).
 
     A run that diverges is 'diverged' (with on_divergence = "record" its recording up to there is measured);
-    an FMU error, a timeout or a failed initialization is 'stopped'. Scenario errors propagate (bad input)."""
+    one that an FMU ended early (fmi2Terminated, terminateSimulation: measured up to there), an FMU error, a
+    timeout or a failed initialization is 'stopped'. Scenario errors propagate (bad input)."""
     from ..errors import RunError
     from ..master import Diverged, run
     from ..results.outputs import compute_metrics, metric_units_of
@@ -73,8 +74,8 @@ def execute(sc: Scenario, pool, engine: str = "auto", progress: bool = False):
         return RunOutcome("stopped", str(e)), None
     m = compute_metrics(r)
     m.setdefault("units", metric_units_of(r, m))
-    status = "diverged" if "diverged" in r.meta else "finished"
-    return RunOutcome(status, str(r.meta.get("diverged", "")), r.time, r.columns, m), r
+    status = next((k for k in ("diverged", "stopped") if k in r.meta), "finished")   # stopped: by an FMU
+    return RunOutcome(status, str(r.meta.get(status, "")), r.time, r.columns, m), r
 
 
 def write_reference(sc: Scenario, run: RunOutcome) -> str:
