@@ -1,5 +1,6 @@
 """FMUs this project did not write, for the typed master's tests: built with pythonfmu (FMI 2.0 CS) and
-pythonfmu3 (FMI 3.0 CS) from the classes in tests/data/pyfmus/ (Stair, Echo, Stair3)."""
+pythonfmu3 (FMI 3.0 CS) from the classes in tests/data/pyfmus/ (Stair, Echo, Stair3; Integrator for the
+cross-check tests)."""
 from __future__ import annotations
 
 import subprocess
@@ -10,12 +11,16 @@ SOURCES = Path(__file__).resolve().parent / "data" / "pyfmus"
 BUILDERS = {"Stair": "pythonfmu", "Echo": "pythonfmu", "Stair3": "pythonfmu3"}
 
 
+def build(model: str, out: Path, builder: str = "pythonfmu") -> Path:
+    """Build tests/data/pyfmus/`model`.py into `out` with `builder`; returns the .fmu path."""
+    subprocess.run([sys.executable, "-m", builder, "build", "-f", str(SOURCES / f"{model}.py"), "-d", str(out)],
+                   check=True, capture_output=True)
+    return out / f"{model}.fmu"
+
+
 def build_all(out: Path) -> dict[str, Path]:
     """Build every test FMU into `out`: {model name: .fmu path}."""
-    for model, builder in BUILDERS.items():
-        subprocess.run([sys.executable, "-m", builder, "build", "-f", str(SOURCES / f"{model}.py"), "-d", str(out)],
-                       check=True, capture_output=True)
-    return {m: out / f"{m}.fmu" for m in BUILDERS}
+    return {model: build(model, out, builder) for model, builder in BUILDERS.items()}
 
 
 def scenario(tmp: Path, body: str, name: str = "s") -> Path:

@@ -3,48 +3,19 @@ simulates with fmpy, not with our master); and an FMU we did not build (pythonfm
 is the analytic integral of its input."""
 from __future__ import annotations
 
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import pyfmus
 from harness_util import cli, write
-
-SLAVE = textwrap.dedent('''
-    from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Real
-
-
-    class Integrator(Fmi2Slave):
-        """y' = k u with k = 2, exact for an input held over each step."""
-
-        description = "integrator"
-
-        def __init__(self, **kwargs):
-            super().__init__(**kwargs)
-            self.k = 2.0
-            self.u = 0.0
-            self.y = 0.0
-            self.register_variable(Real("k", causality=Fmi2Causality.parameter, variability="fixed"))
-            self.register_variable(Real("u", causality=Fmi2Causality.input))
-            self.register_variable(Real("y", causality=Fmi2Causality.output, initial=Fmi2Initial.exact))
-
-        def do_step(self, current_time, step_size):
-            self.y += self.k * self.u * step_size
-            return True
-''')
 
 
 @pytest.fixture(scope="module")
 def integrator(tmp_path_factory) -> Path:
-    """Integrator.fmu built by pythonfmu (FMI 2.0 Co-Simulation, Python inside)."""
-    d = tmp_path_factory.mktemp("pythonfmu")
-    (d / "Integrator.py").write_text(SLAVE)
-    exe = Path(sys.executable).with_name("pythonfmu")
-    subprocess.run([str(exe), "build", "-f", "Integrator.py"], cwd=d, check=True, capture_output=True)
-    return d / "Integrator.fmu"
+    """Integrator.fmu built by pythonfmu (FMI 2.0 Co-Simulation, Python inside): y' = 2 u."""
+    return pyfmus.build("Integrator", tmp_path_factory.mktemp("pythonfmu"))
 
 
 def _integrator_folder(root: Path, fmu: Path, scale: float = 1.0) -> Path:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import copy
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -93,7 +92,7 @@ def write_layout(scenario: str, out: str, overrides: list[str], engine: str = "a
     pool = Pool()
     try:
         closed = run(loop, pool, engine=engine) if loop.record else None
-        with staged_dir(Path(out), force=force) as tmp, tempfile.TemporaryDirectory() as work:
+        with staged_dir(Path(out), force=force) as tmp:
             for n, mid in models.items():
                 folder = tmp / mid
                 folder.mkdir()
@@ -104,12 +103,9 @@ def write_layout(scenario: str, out: str, overrides: list[str], engine: str = "a
                     cols = {v: closed.columns[f"{n}.{v}"] for v in inputs}
                     text, k_in = _thinned(closed.time, cols)
                     _write(folder / f"{mid}_in.csv", text)
-                    t_in, data = read_reference(folder / f"{mid}_in.csv")
                     for v in inputs:                       # the replay reads exactly what the file holds
-                        f = Path(work) / f"{mid}.{v}.csv"
-                        np.savetxt(f, np.column_stack([t_in, data[v]]), delimiter=",", header="time,value",
-                                   comments="", fmt="%.17g")
-                        sources[f"{n}.{v}"] = {"type": "table", "file": str(f), "interpolation": "linear"}
+                        sources[f"{n}.{v}"] = {"type": "table", "file": str(folder / f"{mid}_in.csv"),
+                                               "column": v, "interpolation": "linear"}
                     if k_in > 1:
                         say(f"{mid}: _in.csv holds every {k_in}th step (1 MB limit); the reference is computed "
                             "from those rows, linearly interpolated")
