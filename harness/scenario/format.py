@@ -63,6 +63,7 @@ class Scenario:
     loop_tolerance: float = 1e-10                # algebraic loops: fixed-point iteration (harness.loops)
     loop_max_iterations: int = 100
     variant: str | None = None            # the variant's name, for a file with [[variants]]
+    expect: dict[str, Any] = field(default_factory=dict)      # [expect]: checked by harness.testing
 
     @property
     def n_steps(self) -> int:
@@ -267,4 +268,4 @@ def build(raw: dict, name: str, base_dir: Path, where: str) -> Scenario:
                     sources=sources, start_time=start, stop_time=stop, step=step, coupling=coupling,
                     record_every=every, record=rec, metrics=dict(metrics), divergence_bound=bound,
                     on_divergence=on_div, max_record_bytes=limit, loop_tolerance=loop_tol,
-                    loop_max_iterations=loop_max)
+                    loop_max_iterations=loop_max, expect=dict(_table(raw, "expect", where)))
