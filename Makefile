@@ -14,8 +14,12 @@ STAMP  := $(VENV)/.installed
 # FMI 2.0 headers from the installed fmpy package (evaluated when a recipe runs)
 FMI_INC = $(shell $(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')
 
+# The layer: a version-neutral core and two fronts (fmi2_*.c, fmi3_*.c); an FMI 2.0 binary is the core with
+# the FMI 2.0 front (LAYER_C), an FMI 3.0 binary the core with the FMI 3.0 front (LAYER3_C).
 LAYER_H   := $(wildcard fmu-src/fmi/*.h)
-LAYER_C   := $(filter-out fmu-src/fmi/gen_md.c,$(wildcard fmu-src/fmi/*.c))
+CORE_C    := $(filter-out fmu-src/fmi/gen_md.c fmu-src/fmi/fmi2_% fmu-src/fmi/fmi3_%,$(wildcard fmu-src/fmi/*.c))
+LAYER_C   := $(CORE_C) $(wildcard fmu-src/fmi/fmi2_*.c)
+LAYER3_C  := $(CORE_C) $(wildcard fmu-src/fmi/fmi3_*.c)
 
 # Model discovery: every folder <root>/<name>/ with a config.h under MODEL_ROOTS is a model; its
 # identifier is config.h's MODEL_IDENTIFIER, its sources the folder's *.c plus the shared sources its

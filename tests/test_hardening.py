@@ -248,7 +248,7 @@ def test_a_state_with_huge_but_finite_states_can_be_restored():
 
 
 class _Snapshot(ctypes.Structure):
-    """fmi2FMUstate of the layer: { size_t size; char bytes[]; } (fmi2_common.c)."""
+    """fmi2FMUstate of the layer: { size_t size; char bytes[]; } (fmu-src/fmi/states.c)."""
     _fields_ = [("size", ctypes.c_size_t)]
 
 

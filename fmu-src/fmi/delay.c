@@ -4,7 +4,7 @@
 
 #define AT(d, i) (((d)->head + (i)) % (d)->cap)
 
-void delay_init(DelayLine *d, fmi2CallbackAllocateMemory alloc, fmi2CallbackFreeMemory release)
+void delay_init(DelayLine *d, void *(*alloc)(size_t, size_t), void (*release)(void *))
 {
     memset(d, 0, sizeof *d);
     d->alloc = alloc;

@@ -8,18 +8,18 @@
 #define FMU_DELAY_H
 
 #include <stddef.h>
-#include "fmi2FunctionTypes.h"
+#include <stddef.h>
 
 #define DELAY_MAX_SAMPLES 1000000
 
 typedef struct {
     double *t, *y;               /* ring buffers of capacity cap */
     size_t cap, head, n;         /* oldest sample at head, n samples */
-    fmi2CallbackAllocateMemory alloc;
-    fmi2CallbackFreeMemory release;
+    void *(*alloc)(size_t n, size_t size);
+    void (*release)(void *p);
 } DelayLine;
 
-void delay_init(DelayLine *d, fmi2CallbackAllocateMemory alloc, fmi2CallbackFreeMemory release);
+void delay_init(DelayLine *d, void *(*alloc)(size_t, size_t), void (*release)(void *));
 void delay_clear(DelayLine *d);
 void delay_free(DelayLine *d);
 /* Append a sample (t increasing), dropping samples older than t - span

@@ -1,21 +1,21 @@
-/* FMI 2.0 Model Exchange functions. The models have no event indicators and
- * no discrete states: event mode only passes through. */
-#include <math.h>
+/* FMI 2.0 front, Model Exchange functions. The models have no event indicators and no discrete
+ * states: event mode only passes through. */
+#include "fmi2Functions.h"
 #include "api.h"
 
-#define FMU_ME_READABLE (FMU_INIT | FMU_EVENT | FMU_CONT | FMU_TERMINATED | FMU_ERROR)
+#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, fn, allowed, FMU_ONLY_ME)
 
 fmi2Status fmi2EnterEventMode(fmi2Component comp)
 {
-    FMU_BEGIN("fmi2EnterEventMode", FMU_EVENT | FMU_CONT, FMU_ONLY_ME);
+    BEGIN("fmi2EnterEventMode", FMU_EVENT | FMU_CONT);
     c->d.mode = FMU_EVENT;
     return fmi2OK;
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
 {
-    FMU_BEGIN("fmi2NewDiscreteStates", FMU_EVENT, FMU_ONLY_ME);
-    if (!info) return fmu_error(c, "fmi2NewDiscreteStates: fmi2EventInfo is NULL");
+    BEGIN("fmi2NewDiscreteStates", FMU_EVENT);
+    if (!info) return (fmi2Status)fmu_error(c, "fmi2NewDiscreteStates: fmi2EventInfo is NULL");
     info->newDiscreteStatesNeeded = fmi2False;
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
@@ -27,7 +27,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp)
 {
-    FMU_BEGIN("fmi2EnterContinuousTimeMode", FMU_EVENT, FMU_ONLY_ME);
+    BEGIN("fmi2EnterContinuousTimeMode", FMU_EVENT);
     c->d.mode = FMU_CONT;
     return fmi2OK;
 }
@@ -35,13 +35,11 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp)
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
 {
-    FMU_BEGIN("fmi2CompletedIntegratorStep", FMU_CONT, FMU_ONLY_ME);
+    BEGIN("fmi2CompletedIntegratorStep", FMU_CONT);
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!enterEventMode || !terminateSimulation)
-        return fmu_error(c, "fmi2CompletedIntegratorStep: NULL argument");
-#ifdef MODEL_HAS_STEP_DONE
-    if (model_step_done(c) != fmi2OK) return fmi2Error;
-#endif
+        return (fmi2Status)fmu_error(c, "fmi2CompletedIntegratorStep: NULL argument");
+    if (fmu_me_completed_step(c, "fmi2CompletedIntegratorStep") != FMU_STATUS_OK) return fmi2Error;
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;
@@ -49,72 +47,37 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUS
 
 fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time)
 {
-    FMU_BEGIN("fmi2SetTime", FMU_EVENT | FMU_CONT, FMU_ONLY_ME);
-    if (!isfinite(time)) return fmu_error(c, "fmi2SetTime: time = %g is not finite", time);
-    c->d.time = time;
-    c->d.outputs_valid = false;
-    return fmi2OK;
-}
-
-static fmi2Status check_nx(FmuInstance *c, const char *fn, const void *array, size_t nx)
-{
-    if (nx != FMU_NX) return fmu_error(c, "%s: nx = %zu, the model has %d continuous states", fn, nx, FMU_NX);
-    if (nx > 0 && !array) return fmu_error(c, "%s: array is NULL", fn);
-    return fmi2OK;
+    BEGIN("fmi2SetTime", FMU_EVENT | FMU_CONT);
+    return (fmi2Status)fmu_me_set_time(c, "fmi2SetTime", time);
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx)
 {
-    FMU_BEGIN("fmi2SetContinuousStates", FMU_CONT, FMU_ONLY_ME);
-    if (check_nx(c, "fmi2SetContinuousStates", x, nx) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nx; i++)
-        if (!isfinite(x[i]))
-            return fmu_error(c, "fmi2SetContinuousStates: %s = %g is not finite",
-                             fmu_variables[fmu_states[i].state].name, x[i]);
-    fmu_set_states(c, x);
-    return fmi2OK;
+    BEGIN("fmi2SetContinuousStates", FMU_CONT);
+    return (fmi2Status)fmu_me_set_states(c, "fmi2SetContinuousStates", x, nx);
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni)
 {
-    FMU_BEGIN("fmi2GetEventIndicators", FMU_ME_READABLE, FMU_ONLY_ME);
+    BEGIN("fmi2GetEventIndicators", FMU_ME_READABLE);
     (void)eventIndicators;
-    if (ni != 0) return fmu_error(c, "fmi2GetEventIndicators: ni = %zu, the model has no event indicators", ni);
-    return fmi2OK;
+    return (fmi2Status)fmu_me_get_event_indicators(c, "fmi2GetEventIndicators", ni);
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx)
 {
-    FMU_BEGIN("fmi2GetContinuousStates", FMU_ME_READABLE, FMU_ONLY_ME);
-    if (check_nx(c, "fmi2GetContinuousStates", x, nx) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nx; i++)
-        if (!isfinite(c->d.v[fmu_states[i].state]))
-            return fmu_error(c, "fmi2GetContinuousStates: %s = %g is not finite",
-                             fmu_variables[fmu_states[i].state].name, c->d.v[fmu_states[i].state]);
-    fmu_get_states(c, x);
-    return fmi2OK;
+    BEGIN("fmi2GetContinuousStates", FMU_ME_READABLE);
+    return (fmi2Status)fmu_me_get_states(c, "fmi2GetContinuousStates", x, nx);
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t nx)
 {
-    FMU_BEGIN("fmi2GetDerivatives", FMU_ME_READABLE, FMU_ONLY_ME);
-    if (check_nx(c, "fmi2GetDerivatives", dx, nx) != fmi2OK) return fmi2Error;
-    if (c->d.mode != FMU_ERROR && c->d.mode != FMU_TERMINATED && fmu_update(c) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nx; i++) {
-        const double x = c->d.v[fmu_states[i].derivative];
-        if (!isfinite(x))
-            return fmu_error(c, "fmi2GetDerivatives: %s = %g is not finite",
-                             fmu_variables[fmu_states[i].derivative].name, x);
-        dx[i] = x;
-    }
-    return fmi2OK;
+    BEGIN("fmi2GetDerivatives", FMU_ME_READABLE);
+    return (fmi2Status)fmu_me_get_derivatives(c, "fmi2GetDerivatives", dx, nx);
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x_nominal[], size_t nx)
 {
-    FMU_BEGIN("fmi2GetNominalsOfContinuousStates",
-              FMU_INSTANTIATED | FMU_EVENT | FMU_CONT | FMU_TERMINATED | FMU_ERROR, FMU_ONLY_ME);
-    if (check_nx(c, "fmi2GetNominalsOfContinuousStates", x_nominal, nx) != fmi2OK) return fmi2Error;
-    for (size_t i = 0; i < nx; i++) x_nominal[i] = 1.0;
-    return fmi2OK;
+    BEGIN("fmi2GetNominalsOfContinuousStates", FMU_INSTANTIATED | FMU_EVENT | FMU_CONT | FMU_TERMINATED | FMU_ERROR);
+    return (fmi2Status)fmu_me_get_nominals(c, "fmi2GetNominalsOfContinuousStates", x_nominal, nx);
 }

@@ -1,4 +1,4 @@
-/* Logging through the importer's callback with the standard FMI 2.0 categories. */
+/* Core: logging through the front's adapter of the importer's logger, with the standard categories. */
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -25,18 +25,18 @@ static const char *category_name(unsigned bit)
     return "logAll";
 }
 
-static void vlog(FmuInstance *c, fmi2Status status, unsigned category, const char *fmt, va_list ap)
+static void vlog(const FmuInstance *c, FmuStatus status, unsigned category, const char *fmt, va_list ap)
 {
-    if (!c || !c->cb.logger) return;
-    bool problem = status != fmi2OK && status != fmi2Pending;
+    if (!c || !c->cb.log || !c->cb.logger) return;
+    bool problem = status != FMU_STATUS_OK;
     if (!problem && !(c->logging_on && (c->categories & category))) return;
     char msg[1024];
     vsnprintf(msg, sizeof msg, fmt, ap);
-    for (char *p = msg; *p; p++) if (*p == '%') *p = '#';   /* the logger treats msg as a format */
-    c->cb.logger(c->cb.componentEnvironment, c->name ? c->name : "?", status, category_name(category), msg);
+    for (char *p = msg; *p; p++) if (*p == '%') *p = '#';   /* an FMI 2.0 logger treats msg as a format */
+    c->cb.log(c, status, category_name(category), msg);
 }
 
-void fmu_log(FmuInstance *c, fmi2Status status, unsigned category, const char *fmt, ...)
+void fmu_log(const FmuInstance *c, FmuStatus status, unsigned category, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -44,27 +44,27 @@ void fmu_log(FmuInstance *c, fmi2Status status, unsigned category, const char *f
     va_end(ap);
 }
 
-static fmi2Status verror(FmuInstance *c, unsigned category, const char *fmt, va_list ap)
+static FmuStatus verror(FmuInstance *c, unsigned category, const char *fmt, va_list ap)
 {
-    vlog(c, fmi2Error, category, fmt, ap);
+    vlog(c, FMU_STATUS_ERROR, category, fmt, ap);
     if (c && c->d.mode != FMU_FATAL) c->d.mode = FMU_ERROR;
-    return fmi2Error;
+    return FMU_STATUS_ERROR;
 }
 
-fmi2Status fmu_error(FmuInstance *c, const char *fmt, ...)
+FmuStatus fmu_error(FmuInstance *c, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    fmi2Status st = verror(c, FMU_LOG_ERROR, fmt, ap);
+    FmuStatus st = verror(c, FMU_LOG_ERROR, fmt, ap);
     va_end(ap);
     return st;
 }
 
-fmi2Status fmu_error_as(FmuInstance *c, unsigned category, const char *fmt, ...)
+FmuStatus fmu_error_as(FmuInstance *c, unsigned category, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    fmi2Status st = verror(c, category, fmt, ap);
+    FmuStatus st = verror(c, category, fmt, ap);
     va_end(ap);
     return st;
 }

@@ -1,7 +1,7 @@
 /* FMU state snapshots. Layout: header | data (mode, flags, times, v[]) | model extra state.
- * The same bytes serve as fmi2FMUstate, its serialization and its copy.
+ * The same bytes serve as FMU state object, its serialization and its copy.
  * Nothing read back is trusted: an FNV-1a 64 hash over header and payload catches
- * corruption, and every value passes the checks fmi2Set* and fmi2ExitInitializationMode
+ * corruption, and every value passes the checks the setters and exiting initialization
  * apply, on a scratch instance, before the live instance is touched. */
 #include <math.h>
 #include <stddef.h>
@@ -77,10 +77,10 @@ static bool known_mode(int32_t mode)
            mode == FMU_CONT || mode == FMU_TERMINATED || mode == FMU_ERROR;
 }
 
-/* The same rules as fmi2Set* (finite, within the declared [min, max], Integer integral, Boolean 0/1),
+/* The same rules as the setters (finite, within the declared [min, max], Integer integral, Boolean 0/1),
  * applied to every variable; +-FMU_INF means no bound (states and outputs may hold any finite value,
  * e.g. 1e308 set by fmi2SetContinuousStates). */
-static fmi2Status check_values(FmuInstance *c, const double *v)
+static FmuStatus check_values(FmuInstance *c, const double *v)
 {
     for (int i = 0; i < FMU_NVARS; i++) {
         const FmuVariable *var = &fmu_variables[i];
@@ -94,11 +94,11 @@ static fmi2Status check_values(FmuInstance *c, const double *v)
             return fmu_error(c, "FMU state: %s = %.17g is outside its range [%g, %g]", var->name, x, var->min,
                              var->max);
     }
-    return fmi2OK;
+    return FMU_STATUS_OK;
 }
 
 /* Decode and validate into `scratch` (a copy of c with its own, freshly created extra state). */
-static fmi2Status load_scratch(FmuInstance *c, FmuInstance *scratch, const char *buf, size_t size)
+static FmuStatus load_scratch(FmuInstance *c, FmuInstance *scratch, const char *buf, size_t size)
 {
     Header h;
     char guid[FMU_GUID_LEN];
@@ -130,30 +130,30 @@ static fmi2Status load_scratch(FmuInstance *c, FmuInstance *scratch, const char 
     memcpy(d->v, p + 8 + 2 * sizeof(double), sizeof d->v);
     if (!isfinite(d->time) || !isfinite(d->stop_time))
         return fmu_error(c, "FMU state: time = %g or stopTime = %g is not finite", d->time, d->stop_time);
-    if (check_values(c, d->v) != fmi2OK) return fmi2Error;
+    if (check_values(c, d->v) != FMU_STATUS_OK) return FMU_STATUS_ERROR;
     /* past initialization: the model's own parameter checks hold (logged under the instance's name) */
     if (mode & (FMU_STEP_DONE | FMU_EVENT | FMU_CONT | FMU_TERMINATED)) {
-        if (model_check(scratch) != fmi2OK)
+        if (model_check(scratch) != FMU_STATUS_OK)
             return fmu_error(c, "FMU state: its parameters fail the model's checks");
     }
     scratch->d.mode = mode;                          /* model_check may have set the error state */
-    if (extra_read(scratch, buf + sizeof h + DATA_BYTES, (size_t)h.extra_bytes) != fmi2OK)
+    if (extra_read(scratch, buf + sizeof h + DATA_BYTES, (size_t)h.extra_bytes) != FMU_STATUS_OK)
         return fmu_error(c, "FMU state: invalid extra state of the model");
     scratch->d.mode = mode;
-    return fmi2OK;
+    return FMU_STATUS_OK;
 }
 
-static fmi2Status validate(FmuInstance *c, const char *buf, size_t size, bool load)
+static FmuStatus validate(FmuInstance *c, const char *buf, size_t size, bool load)
 {
     FmuInstance scratch = *c;                        /* same callbacks, name, type */
     scratch.extra = NULL;
-    if (extra_create(&scratch) != fmi2OK) {
+    if (extra_create(&scratch) != FMU_STATUS_OK) {
         extra_free(&scratch);
         return fmu_error(c, "FMU state: out of memory");
     }
     extra_reset(&scratch);
-    fmi2Status st = load_scratch(c, &scratch, buf, size);
-    if (st == fmi2OK && load) {                      /* commit: swap the validated data in */
+    FmuStatus st = load_scratch(c, &scratch, buf, size);
+    if (st == FMU_STATUS_OK && load) {                      /* commit: swap the validated data in */
         void *old = c->extra;
         c->d = scratch.d;
         c->extra = scratch.extra;
@@ -163,12 +163,12 @@ static fmi2Status validate(FmuInstance *c, const char *buf, size_t size, bool lo
     return st;
 }
 
-fmi2Status fmu_snapshot_read(FmuInstance *c, const char *buf, size_t size)
+FmuStatus fmu_snapshot_read(FmuInstance *c, const char *buf, size_t size)
 {
     return validate(c, buf, size, true);
 }
 
-fmi2Status fmu_snapshot_check(FmuInstance *c, const char *buf, size_t size)
+FmuStatus fmu_snapshot_check(FmuInstance *c, const char *buf, size_t size)
 {
     return validate(c, buf, size, false);
 }

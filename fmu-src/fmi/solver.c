@@ -32,10 +32,10 @@ static void evaluate(FmuInstance *c)
     for (int i = 0; i < FMU_NX; i++) c->d.v[fmu_states[i].derivative] = dx[i];
 }
 
-fmi2Status fmu_update(FmuInstance *c)
+FmuStatus fmu_update(FmuInstance *c)
 {
-    if (c->d.outputs_valid) return fmi2OK;
-    if (c->d.mode == FMU_INIT && model_check(c) != fmi2OK)      /* parameters not yet checked */
+    if (c->d.outputs_valid) return FMU_STATUS_OK;
+    if (c->d.mode == FMU_INIT && model_check(c) != FMU_STATUS_OK)      /* parameters not yet checked */
         return fmu_error(c, "cannot evaluate the model in initialization mode with these parameters");
     double saved[FMU_NVARS];
     memcpy(saved, c->d.v, sizeof saved);
@@ -49,7 +49,7 @@ fmi2Status fmu_update(FmuInstance *c)
                          "states", fmu_variables[bad].name, value, c->d.time);
     }
     c->d.outputs_valid = true;
-    return fmi2OK;
+    return FMU_STATUS_OK;
 }
 
 static void rk4(FmuInstance *c, double t, double h, double *x)
@@ -65,18 +65,18 @@ static void rk4(FmuInstance *c, double t, double h, double *x)
     for (int i = 0; i < FMU_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-/* Worst-case work of one fmi2DoStep: 1e7 RK4 sub-steps; larger steps are refused. Measured
+/* Worst-case work of one doStep: 1e7 RK4 sub-steps; larger steps are refused. Measured
  * (tests/fuzz/worst_step.py, one core of a loaded 2-core machine): plant 0.4 s (0.7 s with dead
  * time, noise and random disturbance), Pid 1.2 s, HgoSmcDsc 1.6 s, BacksteppingSmc 1.9 s. */
 #define FMU_MAX_SUBSTEPS 1e7
 
-fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
+FmuStatus fmu_do_step(FmuInstance *c, const char *fn, double tc, double H)
 {
     const double hmax = c->d.v[VR_solver_step];
     if (!(H / hmax <= FMU_MAX_SUBSTEPS))      /* also false for NaN: refused */
-        return fmu_error(c, "fmi2DoStep: communicationStepSize %g needs more than %g internal steps of "
-                         "solver_step = %g s", H, FMU_MAX_SUBSTEPS, hmax);
-    if (fmu_update(c) != fmi2OK) return fmi2Error;   /* outputs at tc: what the importer read */
+        return fmu_error(c, "%s: communicationStepSize %g needs more than %g internal steps of "
+                         "solver_step = %g s", fn, H, FMU_MAX_SUBSTEPS, hmax);
+    if (fmu_update(c) != FMU_STATUS_OK) return FMU_STATUS_ERROR;   /* outputs at tc: what the importer read */
 
     /* full sub-steps of hmax, then a shorter last one. Step lengths come from H and hmax
      * alone (not from differences of time values), so the result does not depend on how the
@@ -90,8 +90,8 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
     const double t_backup = c->d.time;
     memcpy(backup, c->d.v, sizeof backup);
     fmu_get_states(c, x);
-    fmi2Status st = fmi2OK;
-    for (long i = 0; i < n && st == fmi2OK; i++) {
+    FmuStatus st = FMU_STATUS_OK;
+    for (long i = 0; i < n && st == FMU_STATUS_OK; i++) {
         const bool last = i == n - 1;
         rk4(c, tc + (double)i * hmax, last ? H - (double)(n - 1) * hmax : hmax, x);
         fmu_set_states(c, x);
@@ -101,21 +101,21 @@ fmi2Status fmu_do_step(FmuInstance *c, double tc, double H)
 #endif
     }
     int bad = -1;
-    if (st == fmi2OK) {
+    if (st == FMU_STATUS_OK) {
         evaluate(c);
         bad = first_nonfinite(c->d.v);
     }
-    if (st != fmi2OK || bad >= 0) {           /* keep the last good values: v stays finite */
+    if (st != FMU_STATUS_OK || bad >= 0) {           /* keep the last good values: v stays finite */
         const double t_bad = c->d.time;
         memcpy(c->d.v, backup, sizeof backup);
         c->d.time = t_backup;
         c->d.outputs_valid = true;             /* backup was evaluated at t_backup */
         if (bad < 0)
-            return fmu_error(c, "fmi2DoStep: the model failed at t = %.17g; the instance keeps the values of "
-                             "t = %.17g", t_bad, t_backup);
-        return fmu_error_as(c, FMU_LOG_NON_FINITE, "fmi2DoStep: %s became non-finite at t = %.17g; the instance "
-                            "keeps the values of t = %.17g", fmu_variables[bad].name, t_bad, t_backup);
+            return fmu_error(c, "%s: the model failed at t = %.17g; the instance keeps the values of "
+                             "t = %.17g", fn, t_bad, t_backup);
+        return fmu_error_as(c, FMU_LOG_NON_FINITE, "%s: %s became non-finite at t = %.17g; the instance "
+                            "keeps the values of t = %.17g", fn, fmu_variables[bad].name, t_bad, t_backup);
     }
     c->d.outputs_valid = true;
-    return fmi2OK;
+    return FMU_STATUS_OK;
 }

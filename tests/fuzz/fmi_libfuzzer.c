@@ -24,6 +24,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "fmi2Functions.h"
 #include "fmu.h"
 
 #define SLOTS 2
