@@ -1,7 +1,7 @@
 # Glue-dosing FMU co-simulation toolchain.
 #   make run    set up, build the FMUs, run the paper scenario, write results
 #   make test   set up, build the FMUs, run the test suite
-#   make fmus   build every FMU into build/fmus/<ModelIdentifier>.fmu
+#   make fmus   build every FMU: build/fmus/<ModelIdentifier>.fmu (FMI 2.0), build/fmus/fmi3/<ModelIdentifier>.fmu (FMI 3.0)
 
 PYTHON ?= python3
 VENV   := .venv
@@ -42,7 +42,8 @@ HDR_$(2) := $$(wildcard $(1)/*.h) $$(foreach d,$$(sort $$(dir $$(SHARED_$(2)))),
 endef
 $(foreach d,$(MODEL_DIRS),$(eval $(call DISCOVER,$(d),$(call model_id,$(d)))))
 
-FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
+FMUS  := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
+FMUS3 := $(foreach m,$(MODELS),$(BUILD)/fmus/fmi3/$(m).fmu)
 
 .PHONY: all venv fmus importers run check test bench ssp container fuzz fuzz-coverage fuzz-needs-clang memcheck \
   clean FORCE
@@ -55,9 +56,10 @@ $(STAMP): constraints.txt pyproject.toml
 	PIP_CONSTRAINT=constraints.txt $(VENV)/bin/pip install --disable-pip-version-check -q -e ".[build,sweep,interop,dev]"
 	touch $@
 
-fmus: $(FMUS) $(BUILD)/harness/libcosimloop.so $(BUILD)/models.txt
+fmus: $(FMUS) $(FMUS3) $(BUILD)/harness/libcosimloop.so $(BUILD)/models.txt
 
 # the discovered models, one "identifier folder" line each: tests and docs read the model list from here
+# (their FMUs: build/fmus/<identifier>.fmu, FMI 2.0, and build/fmus/fmi3/<identifier>.fmu, FMI 3.0)
 $(BUILD)/models.txt: FORCE
 	@mkdir -p $(@D)
 	@printf '%s\n' $(foreach m,$(MODELS),"$(m) $(DIR_$(m))") > $@.tmp
@@ -70,34 +72,62 @@ $(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
 	$(CC) $(CFLAGS) -shared -I$(FMI_INC) -o $@ $<
 
 # ---- Platform binaries ----------------------------------------------------------------------------------
-# Every FMU carries one binary per FMI 2.0 desktop platform, all cross-compiled from the same sources by the
-# pinned zig C compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3.
-# linux64 links against glibc 2.17 symbols (loads on RHEL 7/8 and newer). Output: build/<model>/<platform>/.
-PLATFORMS ?= linux64 win64 darwin64 win32
+# Every FMU carries one binary per platform, all cross-compiled from the same sources by the pinned zig C
+# compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3 (and llvm-lipo, Debian
+# `llvm`, to merge the universal macOS library). Both Linux architectures link against glibc 2.17 symbols
+# (load on RHEL 7/8 and newer). -ffp-contract=off: no fused multiply-add, so aarch64 computes what x86_64 does.
+# A binary is built for a (standard, target) pair; the platform folders name them:
+#   FMI 2.0 (PLATFORMS):  linux64 win64 win32 darwin64 (universal: x86_64 + arm64) aarch64-linux aarch64-darwin
+#   FMI 3.0 (PLATFORMS3): x86_64-linux aarch64-linux x86_64-windows x86-windows x86_64-darwin aarch64-darwin
+# Output: build/<model>/<FMI 2.0 folder>/ and build/<model>/fmi3/<FMI 3.0 folder>/.
+ALL_PLATFORMS  := linux64 win64 darwin64 win32 aarch64-linux aarch64-darwin
+ALL_PLATFORMS3 := x86_64-linux aarch64-linux x86_64-windows x86-windows x86_64-darwin aarch64-darwin
+PLATFORMS  ?= $(ALL_PLATFORMS)
+# PLATFORMS=linux64 alone (quick iteration) builds the FMI 3.0 FMUs for x86_64-linux alone as well
+PLATFORMS3 ?= $(if $(filter-out linux64,$(PLATFORMS)),$(ALL_PLATFORMS3),x86_64-linux)
 ZIG_CC    := $(PY) -m ziglang cc
-TARGET_linux64  := x86_64-linux-gnu.2.17
-TARGET_win64    := x86_64-windows-gnu
-TARGET_win32    := x86-windows-gnu
-TARGET_darwin64 := x86_64-macos
-EXT_linux64 := so
-EXT_win64   := dll
-EXT_win32   := dll
-EXT_darwin64 := dylib
-PLATFORM_FLAGS_linux64 := -fPIC
-PLATFORM_FLAGS_darwin64 = -Wl,-install_name,@rpath/$$(@F)
-PLATFORM_LIBS_linux64  := -lm
-PLATFORM_CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden
-platform_binary  = $(BUILD)/$(1)/$(2)/$(1).$(EXT_$(2))
+LIPO      := $(firstword $(shell command -v llvm-lipo llvm-lipo-19 llvm-lipo-16 llvm-lipo-15 llvm-lipo-14 2>/dev/null))
+# FMI 3.0 folder of each FMI 2.0 folder (same target); darwin64 is the merge of the two darwin slices
+TUPLE_linux64 := x86_64-linux
+TUPLE_win64   := x86_64-windows
+TUPLE_win32   := x86-windows
+TUPLE_darwin64-x86_64 := x86_64-darwin
+TUPLE_aarch64-linux   := aarch64-linux
+TUPLE_aarch64-darwin  := aarch64-darwin
+TARGET_x86_64-linux   := x86_64-linux-gnu.2.17
+TARGET_aarch64-linux  := aarch64-linux-gnu.2.17
+TARGET_x86_64-windows := x86_64-windows-gnu
+TARGET_x86-windows    := x86-windows-gnu
+TARGET_x86_64-darwin  := x86_64-macos
+TARGET_aarch64-darwin := aarch64-macos
+ext = $(if $(findstring linux,$(1)),so,$(if $(findstring darwin,$(1)),dylib,dll))
+target_flags = $(if $(findstring linux,$(1)),-fPIC,$(if $(findstring darwin,$(1)),-Wl$(comma)-install_name$(comma)@rpath/$$(@F)))
+target_libs  = $(if $(findstring linux,$(1)),-lm)
+PLATFORM_CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off
+comma := ,
+platform_binary   = $(BUILD)/$(1)/$(2)/$(1).$(call ext,$(2))
 platform_binaries = $(foreach p,$(PLATFORMS),$(call platform_binary,$(1),$(p)))
+platform3_binary   = $(BUILD)/$(1)/fmi3/$(2)/$(1).$(call ext,$(2))
+platform3_binaries = $(foreach p,$(PLATFORMS3),$(call platform3_binary,$(1),$(p)))
 
-# $(1) = model identifier, $(2) = platform
-define PLATFORM_RULES
-$(call platform_binary,$(1),$(2)): $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+# $(1) = model, $(2) = output file, $(3) = FMI 3.0 folder (the target), $(4) = layer sources
+define ZIG_RULE
+$(2): $(4) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
-	$(ZIG_CC) -target $(TARGET_$(2)) $(PLATFORM_CFLAGS) $(PLATFORM_FLAGS_$(2)) -shared -I$$(FMI_INC) \
-	  -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(LAYER_C) $$(SRC_$(1)) $(PLATFORM_LIBS_$(2))
+	$(ZIG_CC) -target $(TARGET_$(3)) $(PLATFORM_CFLAGS) $(call target_flags,$(3)) -shared -I$$(FMI_INC) \
+	  -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(4) $$(SRC_$(1)) $(call target_libs,$(3))
 endef
-$(foreach m,$(MODELS),$(foreach p,$(PLATFORMS),$(eval $(call PLATFORM_RULES,$(m),$(p)))))
+# $(1) = model
+define PLATFORM_RULES
+$(foreach f,linux64 win64 win32 darwin64-x86_64 aarch64-linux aarch64-darwin,
+$(eval $(call ZIG_RULE,$(1),$(call platform_binary,$(1),$(f)),$(TUPLE_$(f)),$(LAYER_C))))
+$(foreach t,$(ALL_PLATFORMS3),$(eval $(call ZIG_RULE,$(1),$(call platform3_binary,$(1),$(t)),$(t),$(LAYER3_C))))
+$(call platform_binary,$(1),darwin64): $(call platform_binary,$(1),darwin64-x86_64) $(call platform_binary,$(1),aarch64-darwin)
+	@test -n "$(LIPO)" || { echo "make: llvm-lipo is missing (apt-get install -y llvm)"; exit 1; }
+	@mkdir -p $$(@D)
+	$(LIPO) -create -output $$@ $$^
+endef
+$(foreach m,$(MODELS),$(eval $(call PLATFORM_RULES,$(m))))
 
 # The C importer of the platform tests (tests/importer/importer.c), built for linux64 (gcc) and, with the same
 # zig targets, for win64/win32: tests/test_platforms.py runs the Windows binaries through it under wine.
@@ -115,7 +145,7 @@ $(BUILD)/importer/%/importer.exe: tests/importer/importer.c $(STAMP)
 importers: $(IMPORTERS)
 # ---------------------------------------------------------------------------------------------------------
 
-# $(1) = model identifier
+# $(1) = model identifier: the FMI 2.0 FMU build/fmus/<model>.fmu and the FMI 3.0 FMU build/fmus/fmi3/<model>.fmu
 define FMU_RULES
 $(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$(SRC_$(1)) $$(HDR_$(1)) $(LAYER_H) $(STAMP)
 	@mkdir -p $$(@D)
@@ -131,12 +161,26 @@ $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $$(call platform_bina
 	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $$(FMI_INC) $$@ \
 	  $(foreach p,$(PLATFORMS),--binary $(p)=$(call platform_binary,$(1),$(p))) \
 	  --sources $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1))
+
+$(BUILD)/$(1)/fmi3/modelDescription.xml: $(BUILD)/$(1)/gen_md
+	@mkdir -p $$(@D)
+	$$< --fmi3 > $$@.tmp && mv $$@.tmp $$@
+$(BUILD)/$(1)/fmi3/buildDescription.xml: $(BUILD)/$(1)/gen_md
+	@mkdir -p $$(@D)
+	$$< --build-description $(LAYER3_C) $$(SRC_$(1)) > $$@.tmp && mv $$@.tmp $$@
+
+$(BUILD)/fmus/fmi3/$(1).fmu: $(BUILD)/$(1)/fmi3/modelDescription.xml $(BUILD)/$(1)/fmi3/buildDescription.xml \
+  $$(call platform3_binaries,$(1)) fmu-src/package.py
+	@mkdir -p $$(@D)
+	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/fmi3/modelDescription.xml $$(FMI_INC) $$@ \
+	  $(foreach p,$(PLATFORMS3),--binary $(p)=$(call platform3_binary,$(1),$(p))) \
+	  --sources $(LAYER3_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) \
+	  --build-description $(BUILD)/$(1)/fmi3/buildDescription.xml
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
 # the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind.
 # With clang (preferred) the sanitizers include float-cast-overflow, which gcc's UBSan does not check.
-comma := ,
 FUZZ_CC := $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(CC))
 SANITIZE := -fsanitize=address,undefined$(if $(filter clang,$(FUZZ_CC)),$(comma)float-cast-overflow) \
   -fno-sanitize-recover=all -fno-omit-frame-pointer

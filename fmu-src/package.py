@@ -2,39 +2,57 @@
 
 Usage: python fmu-src/package.py MODEL_ID MODEL_DESCRIPTION.xml FMI_INCLUDE_DIR OUT.fmu
            --binary PLATFORM=FILE [--binary PLATFORM=FILE ...] --sources SOURCE...
+           [--build-description buildDescription.xml]
 
-PLATFORM is an FMI 2.0 platform folder (linux64, win64, win32, darwin64); FILE goes to
-binaries/PLATFORM/MODEL_ID.<so|dll|dylib>. The archive is deterministic (fixed timestamps, sorted
-entries) so that the same inputs always give the same bytes.
+The FMI version is modelDescription.xml's fmiVersion. PLATFORM is a platform folder of that version
+(FMI 2.0: linux64, win64, win32, darwin64 and the FMI 2.0.4 tuples aarch64-linux, aarch64-darwin;
+FMI 3.0: x86_64-linux, aarch64-linux, x86_64-windows, x86-windows, x86_64-darwin, aarch64-darwin);
+FILE goes to binaries/PLATFORM/MODEL_ID.<so|dll|dylib>. An FMI 3.0 FMU gets the build description as
+sources/buildDescription.xml. The archive is deterministic (fixed timestamps, sorted entries) so that
+the same inputs always give the same bytes.
 """
 from __future__ import annotations
 
 import argparse
+import re
 import zipfile
 from pathlib import Path
 
-FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+FMI_HEADERS = {
+    "2.0": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+    "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
+}
 
-# FMI 2.0 section 2.4: the platform folders and the shared-library extension each one uses
-EXTENSIONS = {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll", "win32": ".dll"}
+# the platform folders of each version and the shared-library extension each one uses: FMI 2.0 section
+# 2.4 (and the FMI 2.0.4 tuples for ARM), FMI 3.0 section 2.5.1.4
+EXTENSIONS = {
+    "2.0": {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll", "win32": ".dll", "aarch64-linux": ".so",
+            "aarch64-darwin": ".dylib"},
+    "3.0": {"x86_64-linux": ".so", "aarch64-linux": ".so", "x86_64-windows": ".dll", "x86-windows": ".dll",
+            "x86_64-darwin": ".dylib", "aarch64-darwin": ".dylib"},
+}
+# where the hand-build commands of documentation/index.html put the binary
+LINUX_FOLDER = {"2.0": "linux64", "3.0": "x86_64-linux"}
+MAC_FOLDER = {"2.0": "darwin64", "3.0": "x86_64-darwin"}
+WIN_FOLDER = {"2.0": "win64", "3.0": "x86_64-windows"}
 
 DOC = """<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{mid}</title></head><body>
 <h1>{mid}</h1>
-<p>FMI 2.0 Model Exchange and Co-Simulation FMU of the glue-dosing toolchain.
+<p>FMI {version} Model Exchange and Co-Simulation FMU of the glue-dosing toolchain.
 Variables, units and defaults are listed in <code>modelDescription.xml</code>.</p>
 <p>Binaries: {platforms}.</p>
 <h2>Building the binary from <code>sources/</code></h2>
-<p>Every file needed is in <code>sources/</code> (the FMI 2.0 headers included), and
-<code>modelDescription.xml</code> lists the C files to compile (<code>SourceFiles</code>), so FMI tools
+<p>Every file needed is in <code>sources/</code> (the FMI {version} headers included), and
+{listing} lists the C files to compile, so FMI tools
 that build source FMUs (e.g. <code>fmpy compile {mid}.fmu</code>) do it by themselves. By hand, on Linux:</p>
 <pre>cd sources
 gcc -std=c99 -O2 -shared -fPIC -fvisibility=hidden -I. -o {mid}.so *.c -lm
-mkdir -p ../binaries/linux64 &amp;&amp; cp {mid}.so ../binaries/linux64/</pre>
+mkdir -p ../binaries/{linux} &amp;&amp; cp {mid}.so ../binaries/{linux}/</pre>
 <p>On macOS: <code>clang -std=c99 -O2 -dynamiclib -fvisibility=hidden -I. -o {mid}.dylib *.c</code> into
-<code>binaries/darwin64/</code>; on Windows (MinGW-w64):
-<code>gcc -std=c99 -O2 -shared -I. -o {mid}.dll *.c</code> into <code>binaries/win64/</code>.</p>
-<p>Only the <code>fmi2*</code> functions are exported; no global mutable state, so any number of
+<code>binaries/{mac}/</code>; on Windows (MinGW-w64):
+<code>gcc -std=c99 -O2 -shared -I. -o {mid}.dll *.c</code> into <code>binaries/{win}/</code>.</p>
+<p>Only the <code>fmi{major}*</code> functions are exported; no global mutable state, so any number of
 instances can live in one process.</p>
 </body></html>
 """
@@ -48,23 +66,42 @@ def _add(zf: zipfile.ZipFile, name: str, data: bytes) -> None:
     zf.writestr(info, data)
 
 
+def fmi_version(model_description: bytes) -> str:
+    """The fmiVersion attribute of a modelDescription.xml ("2.0" or "3.0")."""
+    m = re.search(rb'<fmiModelDescription[^>]*\sfmiVersion="([^"]+)"', model_description)
+    version = m.group(1).decode() if m else "?"
+    if version not in EXTENSIONS:
+        raise SystemExit(f"package.py: modelDescription.xml has fmiVersion '{version}' (2.0 or 3.0 wanted)")
+    return version
+
+
 def package(model_id: str, model_description: Path, binaries: dict[str, Path], fmi_include: Path, out: Path,
-            sources: list[Path]) -> None:
+            sources: list[Path], build_description: Path | None = None) -> None:
     """Write the FMU archive `out` (through a temporary name, then rename).
 
-    `binaries` maps an FMI 2.0 platform folder name to the shared library built for it.
+    `binaries` maps a platform folder name of the FMU's FMI version to the shared library built for it.
     """
     if not binaries:
         raise SystemExit("package.py: no --binary given")
-    entries: dict[str, bytes] = {
-        "modelDescription.xml": model_description.read_bytes(),
-        "documentation/index.html": DOC.format(mid=model_id, platforms=", ".join(sorted(binaries))).encode(),
-    }
+    md = model_description.read_bytes()
+    version = fmi_version(md)
+    if (build_description is not None) != (version == "3.0"):
+        raise SystemExit("package.py: --build-description is for FMI 3.0 FMUs, and they need it")
+    listing = ("<code>sources/buildDescription.xml</code>" if version == "3.0"
+               else "<code>modelDescription.xml</code> (<code>SourceFiles</code>)")
+    doc = DOC.format(mid=model_id, platforms=", ".join(sorted(binaries)), version=version, listing=listing,
+                     linux=LINUX_FOLDER[version], mac=MAC_FOLDER[version], win=WIN_FOLDER[version],
+                     major=version[0])
+    entries: dict[str, bytes] = {"modelDescription.xml": md, "documentation/index.html": doc.encode()}
+    if build_description is not None:
+        entries["sources/buildDescription.xml"] = build_description.read_bytes()
+    extensions = EXTENSIONS[version]
     for platform, binary in binaries.items():
-        if platform not in EXTENSIONS:
-            raise SystemExit(f"package.py: unknown platform '{platform}' (one of {', '.join(EXTENSIONS)})")
-        entries[f"binaries/{platform}/{model_id}{EXTENSIONS[platform]}"] = binary.read_bytes()
-    for header in FMI_HEADERS:
+        if platform not in extensions:
+            raise SystemExit(f"package.py: unknown FMI {version} platform '{platform}' "
+                             f"(one of {', '.join(extensions)})")
+        entries[f"binaries/{platform}/{model_id}{extensions[platform]}"] = binary.read_bytes()
+    for header in FMI_HEADERS[version]:
         entries[f"sources/{header}"] = (fmi_include / header).read_bytes()
     for src in sources:
         name = f"sources/{src.name}"
@@ -94,11 +131,12 @@ def main() -> None:
     ap.add_argument("out", type=Path)
     ap.add_argument("--binary", type=_binary, action="append", default=[], metavar="PLATFORM=FILE")
     ap.add_argument("--sources", type=Path, nargs="+", default=[])
+    ap.add_argument("--build-description", type=Path, default=None)
     a = ap.parse_args()
     binaries = dict(a.binary)
     if len(binaries) != len(a.binary):
         raise SystemExit("package.py: a platform is given twice in --binary")
-    package(a.model_id, a.model_description, binaries, a.fmi_include, a.out, a.sources)
+    package(a.model_id, a.model_description, binaries, a.fmi_include, a.out, a.sources, a.build_description)
 
 
 if __name__ == "__main__":

@@ -33,7 +33,8 @@ static FmuStatus check_refs(FmuInstance *c, const char *fn, const uint32_t vr[],
 {
     if (nvr > 0 && (!vr || !values)) return fmu_error(c, "%s: NULL array for %zu values", fn, nvr);
     for (size_t i = 0; i < nvr; i++)
-        if (vr[i] >= FMU_NVARS || fmu_variables[vr[i]].type != type)
+        if (!(vr[i] == FMU_VR_TIME && c->fmi_version >= 3 && type == FMU_REAL) &&
+            (vr[i] >= FMU_NVARS || fmu_variables[vr[i]].type != type))
             return fmu_error(c, "%s: no %s variable has value reference %u", fn, type_name(c, type),
                              (unsigned)vr[i]);
     return FMU_STATUS_OK;
@@ -44,14 +45,15 @@ FmuStatus fmu_get(FmuInstance *c, const char *fn, const uint32_t vr[], size_t nv
 {
     if (check_refs(c, fn, vr, nvr, values, type) != FMU_STATUS_OK) return FMU_STATUS_ERROR;
     bool calculated = false;                      /* only calculated variables need an evaluation */
-    for (size_t i = 0; i < nvr; i++) calculated |= fmu_variables[vr[i]].initial == FMU_CALCULATED;
+    for (size_t i = 0; i < nvr; i++) calculated |= vr[i] < FMU_NVARS && fmu_variables[vr[i]].initial == FMU_CALCULATED;
     if (calculated && c->d.mode != FMU_ERROR && c->d.mode != FMU_TERMINATED && fmu_update(c) != FMU_STATUS_OK)
         return FMU_STATUS_ERROR;
     for (size_t i = 0; i < nvr; i++) {            /* guaranteed: finite, and integers within int */
-        double x = c->d.v[vr[i]];
+        const bool time = vr[i] == FMU_VR_TIME;
+        const double x = time ? c->d.time : c->d.v[vr[i]];
         if (!isfinite(x) || (type != FMU_REAL && !(x >= -2147483648.0 && x <= 2147483647.0)))
             return fmu_error(c, "%s: %s = %g cannot be returned (not finite or beyond the type's range)", fn,
-                             fmu_variables[vr[i]].name, x);
+                             time ? "time" : fmu_variables[vr[i]].name, x);
         store(values, i, x, elem);
     }
     return FMU_STATUS_OK;
@@ -71,6 +73,8 @@ FmuStatus fmu_set(FmuInstance *c, const char *fn, const uint32_t vr[], size_t nv
     if (check_refs(c, fn, vr, nvr, values, type) != FMU_STATUS_OK) return FMU_STATUS_ERROR;
     /* validate everything first, so a refused call changes nothing */
     for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] == FMU_VR_TIME)
+            return fmu_error(c, "%s: time is the independent variable: it cannot be set", fn);
         const FmuVariable *var = &fmu_variables[vr[i]];
         const double x = load(values, i, elem);
         if (!settable(c, var))

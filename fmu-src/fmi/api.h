@@ -20,10 +20,11 @@ enum { FMU_ANY, FMU_ONLY_CS, FMU_ONLY_ME };
  * (NULL after logging why, status Error, or Fatal in the fatal state). Otherwise the instance. */
 FmuInstance *fmu_enter(void *instance, const char *fn, int allowed, int iface, FmuStatus *refused);
 
-/* Start of a front function whose instance argument is `comp`; STATUS is the front's status type. */
-#define FMU_BEGIN(STATUS, fn, allowed, iface)                                                   \
+/* Start of a front function with the instance argument `inst`: c is the checked instance, or the
+ * function returns the refusal as STATUS, the front's status type. */
+#define FMU_BEGIN(STATUS, inst, fn, allowed, iface)                                             \
     FmuStatus fmu_refused_;                                                                 \
-    FmuInstance *c = fmu_enter(comp, fn, allowed, iface, &fmu_refused_);                    \
+    FmuInstance *c = fmu_enter(inst, fn, allowed, iface, &fmu_refused_);                    \
     if (!c) return (STATUS)fmu_refused_
 
 /* ---- instance (instance.c) ---------------------------------------------------------------------- */

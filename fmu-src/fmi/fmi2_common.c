@@ -3,7 +3,7 @@
 #include "fmi2Functions.h"
 #include "api.h"
 
-#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, fn, allowed, FMU_ANY)
+#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, comp, fn, allowed, FMU_ANY)
 
 /* the core's logger adapter: the FMI 2.0 logger takes the instance name and a format */
 static void log_fmi2(const FmuInstance *c, FmuStatus status, const char *category, const char *message)

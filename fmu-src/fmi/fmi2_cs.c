@@ -2,7 +2,7 @@
 #include "fmi2Functions.h"
 #include "api.h"
 
-#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, fn, allowed, FMU_ONLY_CS)
+#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, comp, fn, allowed, FMU_ONLY_CS)
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[])

@@ -3,7 +3,7 @@
 #include "fmi2Functions.h"
 #include "api.h"
 
-#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, fn, allowed, FMU_ONLY_ME)
+#define BEGIN(fn, allowed) FMU_BEGIN(fmi2Status, comp, fn, allowed, FMU_ONLY_ME)
 
 fmi2Status fmi2EnterEventMode(fmi2Component comp)
 {

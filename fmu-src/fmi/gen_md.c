@@ -1,7 +1,10 @@
-/* Build-time generator: prints modelDescription.xml from the model's variable
- * declaration (the same table the FMU binary is compiled from). Fails the build
- * on an unknown unit or an unresolvable dependency. */
+/* Build-time generator: prints modelDescription.xml (FMI 2.0, or FMI 3.0 with --fmi3) or the FMI 3.0
+ * sources/buildDescription.xml (--build-description) from the model's variable declaration (the same
+ * table the FMU binaries are compiled from). Fails the build on an unknown unit or an unresolvable
+ * dependency.
+ *   gen_md [--fmi3 | --build-description] SOURCE.c...   (the C files of the FMU's sources/) */
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -62,19 +65,26 @@ static void xml_text(const char *s)
     }
 }
 
+static int fmi3;   /* writing FMI 3.0 (references are value references, not 1-based indices) */
+
+/* how a variable is referred to in ModelStructure and derivative="": FMI 2.0 by its 1-based index in
+ * ModelVariables, FMI 3.0 by its value reference (here: its position in the table) */
+static int ref(int vr) { return fmi3 ? vr : vr + 1; }
+
 static int index_of(const char *name, size_t len)
 {
     for (int i = 0; i < FMU_NVARS; i++)
-        if (strlen(fmu_variables[i].name) == len && strncmp(fmu_variables[i].name, name, len) == 0) return i + 1;
+        if (strlen(fmu_variables[i].name) == len && strncmp(fmu_variables[i].name, name, len) == 0) return ref(i);
     char buf[256];
     snprintf(buf, sizeof buf, "%.*s", (int)len, name);
     die("dependency names no variable", buf);
     return 0;
 }
 
-static void unknown(int vr, const char *deps)
+static void unknown(const char *element, int vr, const char *deps)
 {
-    printf("      <Unknown index=\"%d\"", vr + 1);
+    if (fmi3) printf("    <%s valueReference=\"%d\"", element, vr);
+    else printf("      <Unknown index=\"%d\"", vr + 1);
     if (deps) {
         printf(" dependencies=\"");
         const char *p = deps;
@@ -111,48 +121,28 @@ static void number_attr(const char *attr, double x)
     printf(" %s=\"%s\"", attr, buf);
 }
 
-/* <SourceFiles> of the source FMU (FMI 2.0 section 2.2, "sources"): the C files in sources/ that
- * an importer compiles into one binary (headers are found in sources/ itself). Given as the arguments
- * of gen_md by the build, which knows the model's sources; printed as file names only. */
-static void source_files(int n, char **paths)
+static const char *base_name(const char *path)
 {
-    if (n == 0) return;
-    printf("    <SourceFiles>\n");
-    for (int i = 0; i < n; i++) {
-        const char *base = strrchr(paths[i], '/');
-        printf("      <File name=\"");
-        xml_text(base ? base + 1 : paths[i]);
-        printf("\"/>\n");
-    }
-    printf("    </SourceFiles>\n");
+    const char *slash = strrchr(path, '/');
+    return slash ? slash + 1 : path;
 }
 
-int main(int argc, char **argv)
+static void root_attributes(const char *version, const char *token_attr)
 {
-    int nsources = argc - 1;
-    char **sources = argv + 1;
     char guid[FMU_GUID_LEN];
     fmu_guid(guid);
-
     printf("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    printf("<fmiModelDescription fmiVersion=\"2.0\" modelName=\"%s\" guid=\"%s\"\n", MODEL_IDENTIFIER, guid);
+    printf("<fmiModelDescription fmiVersion=\"%s\" modelName=\"%s\" %s=\"%s\"\n", version, MODEL_IDENTIFIER,
+           token_attr, guid);
     printf("  description=\"");
     xml_text(MODEL_DESCRIPTION);
     printf("\"\n  generationTool=\"glue-dosing fmu-src/fmi/gen_md\" version=\"%s\"\n", FMU_VERSION);
-    printf("  variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n");
-    printf("  <ModelExchange modelIdentifier=\"%s\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n"
-           "    providesDirectionalDerivative=\"false\" completedIntegratorStepNotNeeded=\"true\">\n",
-           MODEL_IDENTIFIER);
-    source_files(nsources, sources);
-    printf("  </ModelExchange>\n");
-    printf("  <CoSimulation modelIdentifier=\"%s\" canHandleVariableCommunicationStepSize=\"true\"\n"
-           "    canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canGetAndSetFMUstate=\"true\"\n"
-           "    canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\">\n",
-           MODEL_IDENTIFIER);
-    source_files(nsources, sources);
-    printf("  </CoSimulation>\n");
+    printf("  variableNamingConvention=\"structured\"%s>\n", fmi3 ? "" : " numberOfEventIndicators=\"0\"");
+}
 
-    /* units actually used, in declaration order, with their display units */
+/* units actually used, in declaration order, with their display units */
+static void unit_definitions(void)
+{
     check_units();
     printf("  <UnitDefinitions>\n");
     for (size_t u = 0; u < NUNITS; u++) {
@@ -184,7 +174,10 @@ int main(int argc, char **argv)
         printf("    </Unit>\n");
     }
     printf("  </UnitDefinitions>\n");
+}
 
+static void log_categories_and_experiment(void)
+{
     printf("  <LogCategories>\n"
            "    <Category name=\"logEvents\" description=\"Instantiation, initialization and mode changes\"/>\n"
            "    <Category name=\"logStatusWarning\" description=\"Warnings\"/>\n"
@@ -199,29 +192,83 @@ int main(int argc, char **argv)
     shortest(stop, sizeof stop, MODEL_STOP_TIME);
     shortest(step, sizeof step, MODEL_STEP_SIZE);
     printf("  <DefaultExperiment startTime=\"0\" stopTime=\"%s\" stepSize=\"%s\"/>\n", stop, step);
+}
+
+/* name, valueReference, causality, variability, initial and description, shared by both versions */
+static void variable_attributes(int i)
+{
+    const FmuVariable *v = &fmu_variables[i];
+    printf("name=\"");
+    xml_text(v->name);
+    printf("\" valueReference=\"%d\" causality=\"%s\" variability=\"%s\"", i, causality[v->causality],
+           v->variability == FMU_FIXED ? "fixed" : "continuous");
+    if (v->causality == FMU_LOCAL || v->causality == FMU_OUTPUT)
+        printf(" initial=\"%s\"", v->initial == FMU_EXACT ? "exact" : "calculated");
+    printf("\n      description=\"");
+    xml_text(v->description);
+    printf("\"");
+}
+
+static void real_attributes(const FmuVariable *v)
+{
+    printf(" unit=\"");
+    xml_text(v->unit);
+    printf("\"");
+    if (v->initial == FMU_EXACT) number_attr("start", v->start);
+    number_attr("min", v->min);
+    number_attr("max", v->max);
+    if (v->derivative_of >= 0) printf(" derivative=\"%d\"", ref(v->derivative_of));
+}
+
+static bool initial_unknown(int i)
+{
+    return fmu_variables[i].initial == FMU_CALCULATED &&
+           (fmu_variables[i].causality == FMU_OUTPUT || fmu_variables[i].derivative_of >= 0);
+}
+
+/* ---- FMI 2.0 ------------------------------------------------------------------------------------------- */
+
+/* <SourceFiles> of the source FMU (FMI 2.0 section 2.2, "sources"): the C files in sources/ that
+ * an importer compiles into one binary (headers are found in sources/ itself). */
+static void source_files(int n, char **paths)
+{
+    if (n == 0) return;
+    printf("    <SourceFiles>\n");
+    for (int i = 0; i < n; i++) {
+        printf("      <File name=\"");
+        xml_text(base_name(paths[i]));
+        printf("\"/>\n");
+    }
+    printf("    </SourceFiles>\n");
+}
+
+static void fmi2_model_description(int nsources, char **sources)
+{
+    root_attributes("2.0", "guid");
+    printf("  <ModelExchange modelIdentifier=\"%s\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n"
+           "    providesDirectionalDerivative=\"false\" completedIntegratorStepNotNeeded=\"true\">\n",
+           MODEL_IDENTIFIER);
+    source_files(nsources, sources);
+    printf("  </ModelExchange>\n");
+    printf("  <CoSimulation modelIdentifier=\"%s\" canHandleVariableCommunicationStepSize=\"true\"\n"
+           "    canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canGetAndSetFMUstate=\"true\"\n"
+           "    canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\">\n",
+           MODEL_IDENTIFIER);
+    source_files(nsources, sources);
+    printf("  </CoSimulation>\n");
+    unit_definitions();
+    log_categories_and_experiment();
 
     printf("  <ModelVariables>\n");
     for (int i = 0; i < FMU_NVARS; i++) {
         const FmuVariable *v = &fmu_variables[i];
-        printf("    <!-- %d -->\n    <ScalarVariable name=\"", i + 1);
-        xml_text(v->name);
-        printf("\" valueReference=\"%d\" causality=\"%s\" variability=\"%s\"", i, causality[v->causality],
-               v->variability == FMU_FIXED ? "fixed" : "continuous");
-        if (v->causality == FMU_LOCAL || v->causality == FMU_OUTPUT)
-            printf(" initial=\"%s\"", v->initial == FMU_EXACT ? "exact" : "calculated");
-        printf("\n      description=\"");
-        xml_text(v->description);
-        printf("\">\n      ");
-        int has_start = v->initial == FMU_EXACT;
+        printf("    <!-- %d -->\n    <ScalarVariable ", i + 1);
+        variable_attributes(i);
+        printf(">\n      ");
         switch (v->type) {
         case FMU_REAL:
-            printf("<Real unit=\"");
-            xml_text(v->unit);
-            printf("\"");
-            if (has_start) number_attr("start", v->start);
-            number_attr("min", v->min);
-            number_attr("max", v->max);
-            if (v->derivative_of >= 0) printf(" derivative=\"%d\"", v->derivative_of + 1);
+            printf("<Real");
+            real_attributes(v);
             printf("/>\n");
             break;
         case FMU_INTEGER:
@@ -237,18 +284,83 @@ int main(int argc, char **argv)
 
     printf("  <ModelStructure>\n    <Outputs>\n");
     for (int i = 0; i < FMU_NVARS; i++)
-        if (fmu_variables[i].causality == FMU_OUTPUT) unknown(i, fmu_variables[i].deps);
+        if (fmu_variables[i].causality == FMU_OUTPUT) unknown(NULL, i, fmu_variables[i].deps);
     printf("    </Outputs>\n");
     if (FMU_NX > 0) {
         printf("    <Derivatives>\n");
-        for (int k = 0; k < FMU_NX; k++) unknown(fmu_states[k].derivative, fmu_variables[fmu_states[k].derivative].deps);
+        for (int k = 0; k < FMU_NX; k++)
+            unknown(NULL, fmu_states[k].derivative, fmu_variables[fmu_states[k].derivative].deps);
         printf("    </Derivatives>\n");
     }
     printf("    <InitialUnknowns>\n");
     for (int i = 0; i < FMU_NVARS; i++)
-        if (fmu_variables[i].initial == FMU_CALCULATED &&
-            (fmu_variables[i].causality == FMU_OUTPUT || fmu_variables[i].derivative_of >= 0))
-            unknown(i, NULL);
+        if (initial_unknown(i)) unknown(NULL, i, NULL);
     printf("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+}
+
+/* ---- FMI 3.0 ------------------------------------------------------------------------------------------- */
+
+static void fmi3_model_description(void)
+{
+    root_attributes("3.0", "instantiationToken");
+    printf("  <ModelExchange modelIdentifier=\"%s\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\"\n"
+           "    needsCompletedIntegratorStep=\"false\"/>\n", MODEL_IDENTIFIER);
+    printf("  <CoSimulation modelIdentifier=\"%s\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\"\n"
+           "    canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" hasEventMode=\"false\"/>\n",
+           MODEL_IDENTIFIER);
+    unit_definitions();
+    log_categories_and_experiment();
+
+    printf("  <ModelVariables>\n");
+    static const char *element[] = { "Float64", "Int32", "Boolean" };
+    printf("    <Float64 name=\"time\" valueReference=\"%d\" causality=\"independent\" variability=\"continuous\"\n"
+           "      description=\"Simulation time\" unit=\"s\"/>\n", FMU_VR_TIME);
+    for (int i = 0; i < FMU_NVARS; i++) {
+        const FmuVariable *v = &fmu_variables[i];
+        printf("    <%s ", element[v->type]);
+        variable_attributes(i);
+        switch (v->type) {
+        case FMU_REAL: real_attributes(v); break;
+        case FMU_INTEGER: printf(" start=\"%d\" min=\"%d\" max=\"%d\"", (int)v->start, (int)v->min, (int)v->max); break;
+        case FMU_BOOLEAN: printf(" start=\"%s\"", v->start != 0.0 ? "true" : "false"); break;
+        }
+        printf("/>\n");
+    }
+    printf("  </ModelVariables>\n");
+
+    printf("  <ModelStructure>\n");
+    for (int i = 0; i < FMU_NVARS; i++)
+        if (fmu_variables[i].causality == FMU_OUTPUT) unknown("Output", i, fmu_variables[i].deps);
+    for (int k = 0; k < FMU_NX; k++)
+        unknown("ContinuousStateDerivative", fmu_states[k].derivative, fmu_variables[fmu_states[k].derivative].deps);
+    for (int i = 0; i < FMU_NVARS; i++)
+        if (initial_unknown(i)) unknown("InitialUnknown", i, NULL);
+    printf("  </ModelStructure>\n</fmiModelDescription>\n");
+}
+
+/* sources/buildDescription.xml (FMI 3.0 section 2.5.1): one build configuration compiling the C files
+ * of sources/ (headers in sources/ itself) into the model's binary */
+static void fmi3_build_description(int n, char **paths)
+{
+    printf("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiBuildDescription fmiVersion=\"3.0\">\n");
+    printf("  <BuildConfiguration modelIdentifier=\"%s\">\n    <SourceFileSet language=\"C99\">\n",
+           MODEL_IDENTIFIER);
+    for (int i = 0; i < n; i++) {
+        printf("      <SourceFile name=\"");
+        xml_text(base_name(paths[i]));
+        printf("\"/>\n");
+    }
+    printf("    </SourceFileSet>\n  </BuildConfiguration>\n</fmiBuildDescription>\n");
+}
+
+int main(int argc, char **argv)
+{
+    const char *mode = argc > 1 && strncmp(argv[1], "--", 2) == 0 ? argv[1] : "";
+    int skip = *mode ? 2 : 1;
+    fmi3 = strcmp(mode, "--fmi3") == 0 || strcmp(mode, "--build-description") == 0;
+    if (*mode && !fmi3) die("unknown option (use --fmi3 or --build-description)", mode);
+    if (strcmp(mode, "--build-description") == 0) fmi3_build_description(argc - skip, argv + skip);
+    else if (fmi3) fmi3_model_description();
+    else fmi2_model_description(argc - skip, argv + skip);
     return 0;
 }

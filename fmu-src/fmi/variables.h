@@ -65,6 +65,10 @@ enum { FMU_ALL_VARIABLES(FMU_NO_, FMU_NO_, FMU_NO_, FMU_NO_, FMU_NO_, FMU_XI_, F
 
 extern const FmuVariable fmu_variables[FMU_NVARS];
 
+/* FMI 3.0 only: value reference of the independent variable `time` (FMI 2.0 declares none), after the
+ * table's, so that every variable has the same value reference in both standards */
+#define FMU_VR_TIME FMU_NVARS
+
 /* GUID derived from the variable table, so binary and modelDescription.xml cannot disagree */
 #define FMU_GUID_LEN 39
 void fmu_guid(char out[FMU_GUID_LEN]);
