@@ -17,6 +17,7 @@ FMI_INC = $(shell $(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(
 # The layer: a version-neutral core and two fronts (fmi2_*.c, fmi3_*.c); an FMI 2.0 binary is the core with
 # the FMI 2.0 front (LAYER_C), an FMI 3.0 binary the core with the FMI 3.0 front (LAYER3_C).
 LAYER_H   := $(wildcard fmu-src/fmi/*.h)
+LAYER2_H  := $(filter-out fmu-src/fmi/fmi3_%,$(LAYER_H))
 CORE_C    := $(filter-out fmu-src/fmi/gen_md.c fmu-src/fmi/fmi2_% fmu-src/fmi/fmi3_%,$(wildcard fmu-src/fmi/*.c))
 LAYER_C   := $(CORE_C) $(wildcard fmu-src/fmi/fmi2_*.c)
 LAYER3_C  := $(CORE_C) $(wildcard fmu-src/fmi/fmi3_*.c)
@@ -86,7 +87,7 @@ PLATFORMS  ?= $(ALL_PLATFORMS)
 # PLATFORMS=linux64 alone (quick iteration) builds the FMI 3.0 FMUs for x86_64-linux alone as well
 PLATFORMS3 ?= $(if $(filter-out linux64,$(PLATFORMS)),$(ALL_PLATFORMS3),x86_64-linux)
 ZIG_CC    := $(PY) -m ziglang cc
-LIPO      := $(firstword $(shell command -v llvm-lipo llvm-lipo-19 llvm-lipo-16 llvm-lipo-15 llvm-lipo-14 2>/dev/null))
+LIPO      := $(shell for t in llvm-lipo llvm-lipo-19 llvm-lipo-18 llvm-lipo-17 llvm-lipo-16 llvm-lipo-15 llvm-lipo-14; do command -v $$t && break; done)
 # FMI 3.0 folder of each FMI 2.0 folder (same target); darwin64 is the merge of the two darwin slices
 TUPLE_linux64 := x86_64-linux
 TUPLE_win64   := x86_64-windows
@@ -160,7 +161,7 @@ $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $$(call platform_bina
 	@mkdir -p $$(@D)
 	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $$(FMI_INC) $$@ \
 	  $(foreach p,$(PLATFORMS),--binary $(p)=$(call platform_binary,$(1),$(p))) \
-	  --sources $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1))
+	  --sources $(LAYER_C) $(LAYER2_H) $$(SRC_$(1)) $$(HDR_$(1))
 
 $(BUILD)/$(1)/fmi3/modelDescription.xml: $(BUILD)/$(1)/gen_md
 	@mkdir -p $$(@D)
