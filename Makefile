@@ -130,19 +130,24 @@ $(call platform_binary,$(1),darwin64): $(call platform_binary,$(1),darwin64-x86_
 endef
 $(foreach m,$(MODELS),$(eval $(call PLATFORM_RULES,$(m))))
 
-# The C importer of the platform tests (tests/importer/importer.c), built for linux64 (gcc) and, with the same
-# zig targets, for win64/win32: tests/test_platforms.py runs the Windows binaries through it under wine.
-IMPORTER_PLATFORMS := linux64 $(filter win64 win32,$(PLATFORMS))
+# The C importer of the platform tests (tests/importer/importer.c, FMI 2.0 and 3.0), built for linux64 (gcc)
+# and, with the same zig targets, for win64/win32 and aarch64-linux: tests/test_platforms.py runs the Windows
+# binaries through it under wine and the aarch64 ones under qemu-aarch64.
+IMPORTER_PLATFORMS := linux64 $(filter win64 win32 aarch64-linux,$(PLATFORMS))
 EXE_linux64 :=
+EXE_aarch64-linux :=
 EXE_win64   := .exe
 EXE_win32   := .exe
 IMPORTERS := $(foreach p,$(IMPORTER_PLATFORMS),$(BUILD)/importer/$(p)/importer$(EXE_$(p)))
 $(BUILD)/importer/linux64/importer: tests/importer/importer.c $(STAMP)
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -I$(FMI_INC) -o $@ $< -ldl
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -ffp-contract=off -I$(FMI_INC) -o $@ $< -ldl
+$(BUILD)/importer/aarch64-linux/importer: tests/importer/importer.c $(STAMP)
+	@mkdir -p $(@D)
+	$(ZIG_CC) -target $(TARGET_aarch64-linux) -std=c99 -O2 -Wall -Wextra -Werror -ffp-contract=off -I$(FMI_INC) -o $@ $< -ldl
 $(BUILD)/importer/%/importer.exe: tests/importer/importer.c $(STAMP)
 	@mkdir -p $(@D)
-	$(ZIG_CC) -target $(TARGET_$*) -std=c99 -O2 -Wall -Wextra -Werror -I$(FMI_INC) -o $@ $<
+	$(ZIG_CC) -target $(TARGET_$(TUPLE_$*)) -std=c99 -O2 -Wall -Wextra -Werror -ffp-contract=off -I$(FMI_INC) -o $@ $<
 importers: $(IMPORTERS)
 # ---------------------------------------------------------------------------------------------------------
 
@@ -252,8 +257,8 @@ run: fmus
 	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers --force
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
-# fast tier: everything but the slow, Dask, other-tool, wine and fuzz tests (<= 30 s)
-FAST := not slow and not dask and not interop and not wine and not fuzz
+# fast tier: everything but the slow, Dask, other-tool, wine, qemu and fuzz tests (<= 30 s)
+FAST := not slow and not dask and not interop and not wine and not qemu and not fuzz
 check: fmus $(IMPORTERS)
 	$(PY) -m pytest -q -n 2 -m "$(FAST)" tests
 

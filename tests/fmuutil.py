@@ -14,6 +14,7 @@ from harness.fmu import Instance, Unpacked
 
 ROOT = Path(__file__).resolve().parents[1]
 FMU_DIR = ROOT / "build" / "fmus"
+FMU3_DIR = FMU_DIR / "fmi3"          # the FMI 3.0 FMUs of the same models (make fmus)
 _unpacked: dict[str, Unpacked] = {}
 
 
@@ -27,9 +28,9 @@ def built_models() -> list[str]:
 MODELS = built_models()
 
 
-def fmu_path(model: str) -> Path:
-    """Path of a built FMU (make fmus builds them before the tests run)."""
-    path = FMU_DIR / f"{model}.fmu"
+def fmu_path(model: str, fmi: int = 2) -> Path:
+    """Path of a built FMU, FMI 2.0 or (fmi=3) FMI 3.0 (make fmus builds them before the tests run)."""
+    path = (FMU3_DIR if fmi == 3 else FMU_DIR) / f"{model}.fmu"
     assert path.exists(), f"{path} is missing: run make fmus"
     return path
 

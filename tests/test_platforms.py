@@ -1,12 +1,15 @@
-"""Every FMU on every FMI 2.0 desktop platform, tested on the built .fmu archives:
+"""Every FMU, FMI 2.0 and FMI 3.0, on every platform, tested on the built .fmu archives:
 
-- each binary is a shared library of its platform exporting exactly the fmi2 functions (lief), and the
-  linux64 one needs no glibc symbol newer than 2.17;
-- our C importer (tests/importer) runs a Co-Simulation step response of each binary: natively for linux64
-  (checked against fmpy), under wine for win64/win32, which must equal linux64 to 1e-12;
-- `fmpy compile` rebuilds a working linux64 binary from sources/ alone, with bit-identical results;
+- each binary is a shared library of its platform exporting exactly the functions of its standard (lief);
+  FMI 2.0 darwin64 is universal (x86_64 and arm64 slices, each exporting them all); both Linux architectures
+  need no glibc symbol newer than 2.17;
+- our C importer (tests/importer, FMI 2.0 and 3.0 modes) runs a Co-Simulation step response of each binary:
+  natively for x86_64 Linux (FMI 2.0 checked against fmpy; FMI 3.0 equal to FMI 2.0 bit for bit), under wine
+  for the Windows folders (equal to x86_64 Linux to 1e-12) and under qemu-aarch64 for aarch64-linux (equal to
+  x86_64 Linux bit for bit: the binaries are built with -ffp-contract=off);
+- `fmpy compile` rebuilds a working Linux binary from sources/ alone, with bit-identical results;
 - the container FMU declares only platforms that its own binary and all its components carry.
-darwin64 cannot be run here: only its format, libraries and exports are checked.
+macOS binaries cannot be run here: only their format, slices, libraries and exports are checked.
 """
 from __future__ import annotations
 
@@ -32,9 +35,23 @@ from harness.export import container
 lief = pytest.importorskip("lief")
 lief.logging.disable()
 
-PLATFORMS = {"linux64": ".so", "win64": ".dll", "win32": ".dll", "darwin64": ".dylib"}
+# every platform folder of each standard: (library format, CPU types of its slices)
+X86_64, X86, ARM64 = "X86_64", "X86", "ARM64"
+FOLDERS = {
+    2: {"linux64": ("ELF", [X86_64]), "win64": ("PE", [X86_64]), "win32": ("PE", [X86]),
+        "darwin64": ("MachO", [X86_64, ARM64]), "aarch64-linux": ("ELF", [ARM64]),
+        "aarch64-darwin": ("MachO", [ARM64])},
+    3: {"x86_64-linux": ("ELF", [X86_64]), "aarch64-linux": ("ELF", [ARM64]), "x86_64-windows": ("PE", [X86_64]),
+        "x86-windows": ("PE", [X86]), "x86_64-darwin": ("MachO", [X86_64]), "aarch64-darwin": ("MachO", [ARM64])},
+}
+EXTENSION = {"ELF": ".so", "PE": ".dll", "MachO": ".dylib"}
+# the folder of each standard that the importer builds run: x86_64 Linux, Windows (wine), aarch64 (qemu)
+NATIVE = {2: "linux64", 3: "x86_64-linux"}
+WINDOWS = {2: {"win64": "win64", "win32": "win32"}, 3: {"x86_64-windows": "win64", "x86-windows": "win32"}}
+CASES = [(fmi, folder) for fmi in FOLDERS for folder in FOLDERS[fmi]]
 IMPORTER = ROOT / "build" / "importer"
 WINEPREFIX = ROOT / "build" / "wine"
+AARCH64_SYSROOT = Path("/usr/aarch64-linux-gnu")       # Debian libc6-arm64-cross
 STEP = 1e-3
 # the step each response is run with: the plant's from rest with u = 98 (30 Hz operating point) and the
 # paper's disturbance 0.1 sin 4t + 0.1 cos 6t (exercises each platform's libm), the controllers' with
@@ -44,63 +61,77 @@ CONTROLLER_RESPONSE = ({"yd": 10.0, "y": 1.0}, {}, 1.0)
 
 
 @cache
-def fmi2_functions() -> frozenset[str]:
-    """The FMI 2.0 function names, read from the standard's header shipped with fmpy."""
-    header = Path(fmpy.__file__).parent / "c-code" / "fmi2Functions.h"
-    return frozenset(re.findall(r"#define (fmi2\w+)\s+fmi2FullName\(", header.read_text()))
+def fmi_functions(fmi: int) -> frozenset[str]:
+    """The function names of FMI 2.0 or 3.0, read from the standard's header shipped with fmpy."""
+    header = Path(fmpy.__file__).parent / "c-code" / f"fmi{fmi}Functions.h"
+    return frozenset(re.findall(rf"#define (fmi{fmi}\w+)\s+fmi{fmi}FullName\(", header.read_text()))
 
 
-def binary(model: str, platform: str) -> bytes:
-    with zipfile.ZipFile(fmu_path(model)) as z:
-        return z.read(f"binaries/{platform}/{model}{PLATFORMS[platform]}")
+def binary(model: str, fmi: int, folder: str) -> bytes:
+    with zipfile.ZipFile(fmu_path(model, fmi)) as z:
+        return z.read(f"binaries/{folder}/{model}{EXTENSION[FOLDERS[fmi][folder][0]]}")
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("model", MODELS)
-def test_fmu_carries_every_desktop_platform(model):
-    names = set(zipfile.ZipFile(fmu_path(model)).namelist())
-    for platform, ext in PLATFORMS.items():
-        assert f"binaries/{platform}/{model}{ext}" in names
-    assert len(fmi2_functions()) == 44
+def test_fmu_carries_every_platform_of_its_standard(model, fmi):
+    names = set(zipfile.ZipFile(fmu_path(model, fmi)).namelist())
+    for folder, (fmt, _cpus) in FOLDERS[fmi].items():
+        assert f"binaries/{folder}/{model}{EXTENSION[fmt]}" in names
+    assert read_model_description(str(fmu_path(model, fmi))).fmiVersion == f"{fmi}.0"
+    assert len(fmi_functions(2)) == 44 and len(fmi_functions(3)) == 75
 
 
-@pytest.mark.parametrize("platform", sorted(PLATFORMS))
-@pytest.mark.parametrize("model", MODELS)
-def test_binary_is_a_library_of_its_platform_exporting_exactly_fmi2(model, platform):
-    b = lief.parse(list(binary(model, platform)))
-    assert b is not None
-    if platform == "linux64":
-        assert isinstance(b, lief.ELF.Binary) and b.header.machine_type == lief.ELF.ARCH.X86_64
+def machine_exports(b, cpus: list[str], model: str) -> list[tuple[str, set[str]]]:
+    """(CPU type, exported C names) of each slice of a parsed library; checks its file type and libraries."""
+    if isinstance(b, lief.ELF.Binary):
         assert b.header.file_type == lief.ELF.Header.FILE_TYPE.DYN
-        exported = {s.name for s in b.exported_symbols}
-    elif platform in ("win64", "win32"):
-        machine = lief.PE.Header.MACHINE_TYPES.AMD64 if platform == "win64" else lief.PE.Header.MACHINE_TYPES.I386
-        assert isinstance(b, lief.PE.Binary) and b.header.machine == machine
+        cpu = {lief.ELF.ARCH.X86_64: X86_64, lief.ELF.ARCH.AARCH64: ARM64}.get(b.header.machine_type)
+        assert {lib for lib in b.libraries} <= {"libc.so.6", "libm.so.6"}
+        return [(cpu, {s.name for s in b.exported_symbols})]
+    if isinstance(b, lief.PE.Binary):
         assert b.header.has_characteristic(lief.PE.Header.CHARACTERISTICS.DLL)
-        exported = {e.name for e in b.get_export().entries}
         # only the Windows kernel and the Universal C Runtime (part of Windows 10 and later)
         for lib in b.libraries:
             assert lib.lower() == "kernel32.dll" or lib.startswith("api-ms-win-crt-"), lib
-    else:
-        assert isinstance(b, lief.MachO.Binary) and b.header.cpu_type == lief.MachO.Header.CPU_TYPE.X86_64
-        assert b.header.file_type == lief.MachO.Header.FILE_TYPE.DYLIB
-        exported = {s.name[1:] for s in b.exported_symbols}    # C names carry a leading '_' on Mach-O
-        libs = [lib.name for lib in b.libraries]               # its own install name, then what it links
+        cpu = {lief.PE.Header.MACHINE_TYPES.AMD64: X86_64, lief.PE.Header.MACHINE_TYPES.I386: X86}.get(b.header.machine)
+        return [(cpu, {e.name for e in b.get_export().entries})]
+    slices = []
+    for s in b:                                                # a Mach-O FatBinary: one per architecture
+        assert s.header.file_type == lief.MachO.Header.FILE_TYPE.DYLIB
+        libs = [lib.name for lib in s.libraries]               # its own install name, then what it links
         assert libs == [f"@rpath/{model}.dylib", "/usr/lib/libSystem.B.dylib"], libs
-        # the two symbols every Mach-O dylib's linker defines for its own header, not functions
-        exported -= {"_mh_dylib_header", "__dso_handle"}
-    assert exported == fmi2_functions()
+        cpu = {lief.MachO.Header.CPU_TYPE.X86_64: X86_64, lief.MachO.Header.CPU_TYPE.ARM64: ARM64}.get(s.header.cpu_type)
+        # C names carry a leading '_' on Mach-O; the two symbols every Mach-O dylib's linker defines for its
+        # own header are not functions
+        exported = {x.name[1:] for x in s.exported_symbols} - {"_mh_dylib_header", "__dso_handle"}
+        slices.append((cpu, exported))
+    return slices
 
 
+@pytest.mark.parametrize("fmi,folder", CASES)
 @pytest.mark.parametrize("model", MODELS)
-def test_linux64_needs_no_glibc_newer_than_2_17(model):
-    b = lief.parse(list(binary(model, "linux64")))
+def test_binary_is_a_library_of_its_platform_exporting_exactly_its_standard(model, fmi, folder):
+    fmt, cpus = FOLDERS[fmi][folder]
+    data = list(binary(model, fmi, folder))
+    b = lief.MachO.parse(data) if fmt == "MachO" else lief.parse(data)
+    assert isinstance(b, {"ELF": lief.ELF.Binary, "PE": lief.PE.Binary, "MachO": lief.MachO.FatBinary}[fmt])
+    slices = machine_exports(b, cpus, model)
+    assert [cpu for cpu, _ in slices] == cpus                    # darwin64: both slices, x86_64 first
+    for cpu, exported in slices:
+        assert exported == fmi_functions(fmi), cpu
+
+
+@pytest.mark.parametrize("fmi,folder", [c for c in CASES if FOLDERS[c[0]][c[1]][0] == "ELF"])
+@pytest.mark.parametrize("model", MODELS)
+def test_linux_binaries_need_no_glibc_newer_than_2_17(model, fmi, folder):
+    b = lief.parse(list(binary(model, fmi, folder)))
     versions = set()
     for s in b.dynamic_symbols:
         if s.has_version and s.symbol_version.has_auxiliary_version:
             versions.add(s.symbol_version.symbol_version_auxiliary.name)
     glibc = [tuple(map(int, v.split("_", 1)[1].split("."))) for v in versions if v.startswith("GLIBC_")]
     assert glibc and max(glibc) <= (2, 17), sorted(versions)
-    assert {lib for lib in b.libraries} <= {"libc.so.6", "libm.so.6"}
 
 
 # ---- step responses through our C importer ------------------------------------------------------------
@@ -111,32 +142,38 @@ def response_setup(model: str) -> tuple[dict[str, float], dict[str, int], float]
 
 
 @cache
-def unpacked_fmu(model: str) -> tuple[Path, dict, str]:
+def unpacked_fmu(model: str, fmi: int) -> tuple[Path, dict, str]:
     """The FMU extracted under build/ (wine sees it as Z:), its variables and its GUID."""
-    work = ROOT / "build" / "platform-tests" / model
+    work = ROOT / "build" / "platform-tests" / f"fmi{fmi}" / model
     shutil.rmtree(work, ignore_errors=True)
-    zipfile.ZipFile(fmu_path(model)).extractall(work)
-    md = read_model_description(str(fmu_path(model)))
-    return work, {v.name: v for v in md.modelVariables}, md.guid
+    zipfile.ZipFile(fmu_path(model, fmi)).extractall(work)
+    md = read_model_description(str(fmu_path(model, fmi)))
+    token = md.guid if fmi == 2 else md.instantiationToken
+    return work, {v.name: v for v in md.modelVariables}, token
 
 
 def outputs(model: str) -> list[str]:
-    _work, variables, _guid = unpacked_fmu(model)
+    _work, variables, _guid = unpacked_fmu(model, 2)
     return [n for n, v in variables.items() if v.causality == "output" and v.type == "Real"]
 
 
-def importer_command(model: str, platform: str) -> list[str]:
-    work, variables, guid = unpacked_fmu(model)
+def importer_command(model: str, fmi: int, folder: str) -> list[str]:
+    """The importer build that runs `folder` (natively, under wine or under qemu) and its arguments."""
+    work, variables, guid = unpacked_fmu(model, fmi)
     inputs, integers, stop = response_setup(model)
-    lib = work / "binaries" / platform / f"{model}{PLATFORMS[platform]}"
-    if platform.startswith("win"):
-        exe = IMPORTER / platform / "importer.exe"
+    lib = work / "binaries" / folder / f"{model}{EXTENSION[FOLDERS[fmi][folder][0]]}"
+    if folder in WINDOWS[fmi]:
+        exe = IMPORTER / WINDOWS[fmi][folder] / "importer.exe"
         cmd, lib_arg = ["wine", str(exe)], "Z:" + str(lib).replace("/", "\\")
+    elif folder == "aarch64-linux":
+        exe = IMPORTER / "aarch64-linux" / "importer"
+        cmd, lib_arg = ["qemu-aarch64", "-L", str(AARCH64_SYSROOT), str(exe)], str(lib)
     else:
-        exe = IMPORTER / platform / "importer"
+        exe = IMPORTER / "linux64" / "importer"
         cmd, lib_arg = [str(exe)], str(lib)
     assert exe.exists(), f"{exe} is missing: run make importers"
-    cmd += [lib_arg, guid, (work / "resources").as_uri(), repr(STEP), str(int(round(stop / STEP)))]
+    resources = (work / "resources").as_uri() if fmi == 2 else str(work / "resources") + os.sep
+    cmd += (["--fmi3"] if fmi == 3 else []) + [lib_arg, guid, resources, repr(STEP), str(int(round(stop / STEP)))]
     for name, value in inputs.items():
         cmd += ["-r", f"{variables[name].valueReference}={value!r}"]
     for name, value in integers.items():
@@ -151,10 +188,10 @@ def wine_env() -> dict[str, str]:
     return dict(os.environ, WINEPREFIX=str(WINEPREFIX), WINEDEBUG="-all")
 
 
-def run_importer(model: str, platform: str) -> np.ndarray:
+def run_importer(model: str, fmi: int, folder: str) -> np.ndarray:
     """The importer's result: one row per communication point, one column per Real output."""
-    r = subprocess.run(importer_command(model, platform), capture_output=True, text=True, timeout=600,
-                       env=wine_env() if platform.startswith("win") else None)
+    r = subprocess.run(importer_command(model, fmi, folder), capture_output=True, text=True, timeout=600,
+                       env=wine_env() if folder in WINDOWS[fmi] else None)
     assert r.returncode == 0, r.stderr
     rows = [line.split() for line in r.stdout.splitlines()]
     assert rows and [int(row[0]) for row in rows] == list(range(len(rows)))
@@ -162,15 +199,15 @@ def run_importer(model: str, platform: str) -> np.ndarray:
 
 
 @cache
-def linux64_response(model: str) -> np.ndarray:
-    return run_importer(model, "linux64")
+def native_response(model: str, fmi: int = 2) -> np.ndarray:
+    return run_importer(model, fmi, NATIVE[fmi])
 
 
 @pytest.mark.parametrize("model", MODELS)
 def test_our_importer_runs_linux64_like_fmpy(model):
     """The importer itself, against fmpy driving the same binary: bit-identical."""
     inputs, integers, stop = response_setup(model)
-    ours = linux64_response(model)
+    ours = native_response(model)
     ref = run_cs(model, stop, STEP, outputs(model), inputs={k: (lambda t, v=v: v) for k, v in inputs.items()},
                  params={**inputs, **integers})
     assert ours.shape == (int(round(stop / STEP)) + 1, len(outputs(model)))
@@ -178,61 +215,92 @@ def test_our_importer_runs_linux64_like_fmpy(model):
         np.testing.assert_array_equal(ours[:, j], ref[name], err_msg=name)
 
 
+@pytest.mark.parametrize("model", MODELS)
+def test_fmi3_x86_64_linux_binary_gives_the_fmi2_results_bit_for_bit(model):
+    np.testing.assert_array_equal(native_response(model, 3), native_response(model, 2))
+
+
 @cache
-def wine_runs(platform: str) -> str | None:
-    """None if wine runs `platform` programs here, else the one-line reason why not."""
+def wine_runs(importer: str) -> str | None:
+    """None if wine runs the `importer` build (win64, win32) here, else the one-line reason why not."""
     if shutil.which("wine") is None:
         return "wine not found (Debian package wine64): Windows binaries not run"
-    exe = IMPORTER / platform / "importer.exe"
+    exe = IMPORTER / importer / "importer.exe"
     r = subprocess.run(["wine", str(exe)], capture_output=True, text=True, timeout=600, env=wine_env())
     if "importer: usage" not in r.stderr:
-        return f"wine cannot run {platform} programs here (for win32: Debian package wine32:i386)"
+        return f"wine cannot run {importer} programs here (for win32: Debian package wine32:i386)"
     return None
 
 
 @pytest.mark.wine
-@pytest.mark.parametrize("platform", ["win64", "win32"])
+@pytest.mark.parametrize("fmi,folder", [(f, d) for f in WINDOWS for d in WINDOWS[f]])
 @pytest.mark.parametrize("model", MODELS)
-def test_windows_binary_under_wine_equals_linux64(model, platform):
-    reason = wine_runs(platform)
+def test_windows_binary_under_wine_equals_linux64(model, fmi, folder):
+    reason = wine_runs(WINDOWS[fmi][folder])
     if reason:
         pytest.skip(reason)
-    win = run_importer(model, platform)
-    lin = linux64_response(model)
+    win = run_importer(model, fmi, folder)
+    lin = native_response(model)
     assert win.shape == lin.shape
     np.testing.assert_allclose(win, lin, rtol=1e-12, atol=1e-12)
     if model == "GlueDosingPlant":                       # the disturbance ran: D(0) = 0.1 cos 0 (eq. 16)
         assert win[0, outputs(model).index("D")] == pytest.approx(0.1, abs=1e-15)
 
 
+@cache
+def qemu_runs() -> str | None:
+    """None if qemu-aarch64 runs the aarch64 importer here, else the one-line reason why not."""
+    if shutil.which("qemu-aarch64") is None or not (AARCH64_SYSROOT / "lib").is_dir():
+        return "qemu-aarch64 or the aarch64 C library missing (Debian qemu-user, libc6-arm64-cross): not run"
+    r = subprocess.run(["qemu-aarch64", "-L", str(AARCH64_SYSROOT), str(IMPORTER / "aarch64-linux" / "importer")],
+                       capture_output=True, text=True, timeout=600)
+    return None if "importer: usage" in r.stderr else f"qemu-aarch64 cannot run the aarch64 importer: {r.stderr[:200]}"
+
+
+@pytest.mark.qemu
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model", MODELS)
+def test_aarch64_linux_binary_under_qemu_equals_linux64_bit_for_bit(model, fmi):
+    reason = qemu_runs()
+    if reason:
+        pytest.skip(reason)
+    arm = run_importer(model, fmi, "aarch64-linux")
+    np.testing.assert_array_equal(arm, native_response(model))
+    if model == "GlueDosingPlant":                       # the disturbance ran: D(0) = 0.1 cos 0 (eq. 16)
+        assert arm[0, outputs(model).index("D")] == pytest.approx(0.1, abs=1e-15)
+
+
 # ---- fmpy compile: the source FMU rebuilt by an FMI tool on its own -------------------------------------
 
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("model", MODELS)
-def test_source_files_name_every_c_file_of_sources(model):
-    md = read_model_description(str(fmu_path(model)))
+def test_source_files_name_every_c_file_of_sources(model, fmi):
+    """FMI 2.0: <SourceFiles> of modelDescription.xml; FMI 3.0: sources/buildDescription.xml."""
+    md = read_model_description(str(fmu_path(model, fmi)))
     (config,) = md.buildConfigurations                         # one for both interfaces (fmpy's reading)
     listed = config.sourceFileSets[0].sourceFiles
-    shipped = [n[len("sources/"):] for n in zipfile.ZipFile(fmu_path(model)).namelist()
+    shipped = [n[len("sources/"):] for n in zipfile.ZipFile(fmu_path(model, fmi)).namelist()
                if n.startswith("sources/") and n.endswith(".c")]
     assert len(listed) == len(set(listed)) and set(listed) == set(shipped)
-
+    assert any(f.startswith(f"fmi{fmi}_") for f in listed) and not any(f.startswith(f"fmi{5 - fmi}_") for f in listed)
 
 
 @pytest.mark.interop
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("model", MODELS)
-def test_fmpy_compile_rebuilds_a_binary_with_identical_results(tmp_path, model):
-    src = fmu_path(model)
+def test_fmpy_compile_rebuilds_a_binary_with_identical_results(tmp_path, model, fmi):
+    src = fmu_path(model, fmi)
     stripped = tmp_path / f"{model}.fmu"
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(stripped, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
-            if not item.filename.startswith("binaries/linux64/"):
+            if not item.filename.startswith(f"binaries/{NATIVE[fmi]}/"):
                 zout.writestr(item, zin.read(item))
     bindir = str(Path(sys.executable).parent)                  # fmpy and cmake (PyPI) live in .venv/bin
     env = dict(os.environ, PATH=bindir + os.pathsep + os.environ.get("PATH", ""))
     r = subprocess.run([os.path.join(bindir, "fmpy"), "compile", str(stripped)], capture_output=True,
                        text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    assert f"binaries/linux64/{model}.so" in zipfile.ZipFile(stripped).namelist()
+    assert f"binaries/{NATIVE[fmi]}/{model}.so" in zipfile.ZipFile(stripped).namelist()
     inputs, integers, stop = response_setup(model)
     start = {**inputs, **integers}
     a = simulate_fmu(str(src), stop_time=stop, step_size=STEP, start_values=start)

@@ -1,10 +1,13 @@
-/* A minimal FMI 2.0 Co-Simulation importer, ours, for the platform tests: loads an FMU's shared library
- * (LoadLibrary on Windows, dlopen elsewhere), runs a fixed-step Co-Simulation and prints the results.
- * The same source is compiled natively (runs binaries/linux64) and for Windows (runs binaries/win64 and
- * binaries/win32 under wine), so the tests compare the platforms through one importer.
+/* A minimal FMI 2.0 / FMI 3.0 Co-Simulation importer, ours, for the platform tests: loads an FMU's shared
+ * library (LoadLibrary on Windows, dlopen elsewhere), runs a fixed-step Co-Simulation and prints the results.
+ * The same source is compiled natively (runs the x86_64 Linux binaries), for Windows (runs the win64/win32
+ * and x86_64-windows/x86-windows binaries under wine) and for aarch64 Linux (runs the aarch64-linux binaries
+ * under qemu-aarch64), so the tests compare the platforms and the two standards through one importer.
  *
- * Usage: importer BINARY GUID RESOURCE_URI STEP NSTEPS [-r VR=VALUE]... [-i VR=VALUE]... [-o VR]...
- *   -r / -i  set a Real / Integer variable before initialization (parameters, inputs held constant)
+ * Usage: importer [--fmi3] BINARY GUID RESOURCE STEP NSTEPS [-r VR=VALUE]... [-i VR=VALUE]... [-o VR]...
+ *   --fmi3   the binary is an FMI 3.0 one (GUID: the instantiationToken, RESOURCE: the resource path)
+ *   -r / -i  set a Real (Float64) / Integer (Int32) variable before initialization (parameters, inputs
+ *            held constant)
  *   -o       record a Real variable at every communication point t_k = k STEP, k = 0..NSTEPS
  * Output: one line per communication point, "k" then the IEEE-754 bit pattern of each recorded value as
  * 16 hex digits (exact, independent of the C library's printf of doubles). Errors: one line on stderr
@@ -14,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
+#include "fmi3Functions.h"
 
 #ifdef _WIN32
 #include <windows.h>
@@ -31,20 +35,16 @@ static void close_library(Library lib) { dlclose(lib); }
 
 #define MAX_VARS 64
 
+/* what main asked for: the experiment and the variables */
 typedef struct {
-    fmi2GetTypesPlatformTYPE *getTypesPlatform;
-    fmi2GetVersionTYPE *getVersion;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2FreeInstanceTYPE *freeInstance;
-    fmi2SetupExperimentTYPE *setupExperiment;
-    fmi2EnterInitializationModeTYPE *enterInitializationMode;
-    fmi2ExitInitializationModeTYPE *exitInitializationMode;
-    fmi2SetRealTYPE *setReal;
-    fmi2SetIntegerTYPE *setInteger;
-    fmi2GetRealTYPE *getReal;
-    fmi2DoStepTYPE *doStep;
-    fmi2TerminateTYPE *terminate;
-} Api;
+    const char *guid, *resources;
+    double h;
+    long n;
+    unsigned rvr[MAX_VARS], ivr[MAX_VARS], ovr[MAX_VARS];
+    double rval[MAX_VARS], out[MAX_VARS];
+    int ival[MAX_VARS];
+    size_t nr, ni, no;
+} Run;
 
 static void fail(const char *what, const char *detail)
 {
@@ -52,8 +52,34 @@ static void fail(const char *what, const char *detail)
     exit(1);
 }
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
+static void *load(Library lib, const char *name)
+{
+    void *f = symbol(lib, name);
+    if (!f) fail("the binary does not export", name);
+    return f;
+}
+
+/* both standards' statuses: OK 0, Warning 1, Discard 2, Error 3, Fatal 4 */
+static void check(int status, const char *call)
+{
+    if (status > 1) fail(call, "failed");
+}
+
+static void print_row(const Run *r, long k)
+{
+    printf("%ld", k);
+    for (size_t j = 0; j < r->no; j++) {
+        unsigned long long bits;
+        memcpy(&bits, &r->out[j], sizeof bits);
+        printf(" %016llx", bits);
+    }
+    putchar('\n');
+}
+
+/* ---- FMI 2.0 ----------------------------------------------------------------------------------------- */
+
+static void logger2(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                    fmi2String message, ...)
 {
     (void)env;
     if (status < fmi2Warning) return;
@@ -65,94 +91,110 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     va_end(ap);
 }
 
-static void *load(Library lib, const char *name)
+static void run_fmi2(Library lib, Run *r)
 {
-    void *f = symbol(lib, name);
-    if (!f) fail("the binary does not export", name);
-    return f;
+    fmi2GetVersionTYPE *version = (fmi2GetVersionTYPE *)load(lib, "fmi2GetVersion");
+    fmi2GetTypesPlatformTYPE *platform = (fmi2GetTypesPlatformTYPE *)load(lib, "fmi2GetTypesPlatform");
+    if (strcmp(version(), fmi2Version) != 0) fail("fmi2GetVersion is not 2.0", version());
+    if (strcmp(platform(), fmi2TypesPlatform) != 0) fail("fmi2GetTypesPlatform is not default", platform());
+    fmi2CallbackFunctions cb = { logger2, calloc, free, NULL, NULL };
+    fmi2Component c = ((fmi2InstantiateTYPE *)load(lib, "fmi2Instantiate"))("importer", fmi2CoSimulation, r->guid,
+                                                                             r->resources, &cb, fmi2False, fmi2False);
+    if (!c) fail("fmi2Instantiate", "returned NULL");
+    check(((fmi2SetupExperimentTYPE *)load(lib, "fmi2SetupExperiment"))(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+          "fmi2SetupExperiment");
+    if (r->nr) check(((fmi2SetRealTYPE *)load(lib, "fmi2SetReal"))(c, r->rvr, r->nr, r->rval), "fmi2SetReal");
+    if (r->ni) check(((fmi2SetIntegerTYPE *)load(lib, "fmi2SetInteger"))(c, r->ivr, r->ni, r->ival), "fmi2SetInteger");
+    check(((fmi2EnterInitializationModeTYPE *)load(lib, "fmi2EnterInitializationMode"))(c),
+          "fmi2EnterInitializationMode");
+    check(((fmi2ExitInitializationModeTYPE *)load(lib, "fmi2ExitInitializationMode"))(c),
+          "fmi2ExitInitializationMode");
+    fmi2GetRealTYPE *get = (fmi2GetRealTYPE *)load(lib, "fmi2GetReal");
+    fmi2DoStepTYPE *step = (fmi2DoStepTYPE *)load(lib, "fmi2DoStep");
+    for (long k = 0; k <= r->n; k++) {
+        if (r->no) check(get(c, r->ovr, r->no, r->out), "fmi2GetReal");
+        print_row(r, k);
+        if (k < r->n) check(step(c, (double)k * r->h, r->h, fmi2True), "fmi2DoStep");
+    }
+    check(((fmi2TerminateTYPE *)load(lib, "fmi2Terminate"))(c), "fmi2Terminate");
+    ((fmi2FreeInstanceTYPE *)load(lib, "fmi2FreeInstance"))(c);
 }
 
-static void check(fmi2Status status, const char *call)
+/* ---- FMI 3.0 ----------------------------------------------------------------------------------------- */
+
+static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message)
 {
-    if (status > fmi2Warning) fail(call, "failed");
+    (void)env;
+    if (status >= fmi3Warning) fprintf(stderr, "[%s] %s\n", category ? category : "?", message ? message : "");
 }
 
-static void print_bits(double x)
+static void run_fmi3(Library lib, Run *r)
 {
-    unsigned long long bits;
-    memcpy(&bits, &x, sizeof bits);
-    printf(" %016llx", bits);
+    fmi3GetVersionTYPE *version = (fmi3GetVersionTYPE *)load(lib, "fmi3GetVersion");
+    if (strcmp(version(), fmi3Version) != 0) fail("fmi3GetVersion is not 3.0", version());
+    fmi3Instance c = ((fmi3InstantiateCoSimulationTYPE *)load(lib, "fmi3InstantiateCoSimulation"))(
+        "importer", r->guid, r->resources, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, NULL, logger3, NULL);
+    if (!c) fail("fmi3InstantiateCoSimulation", "returned NULL");
+    if (r->nr)
+        check(((fmi3SetFloat64TYPE *)load(lib, "fmi3SetFloat64"))(c, r->rvr, r->nr, r->rval, r->nr), "fmi3SetFloat64");
+    if (r->ni) check(((fmi3SetInt32TYPE *)load(lib, "fmi3SetInt32"))(c, r->ivr, r->ni, r->ival, r->ni), "fmi3SetInt32");
+    check(((fmi3EnterInitializationModeTYPE *)load(lib, "fmi3EnterInitializationMode"))(c, fmi3False, 0.0, 0.0,
+                                                                                         fmi3False, 0.0),
+          "fmi3EnterInitializationMode");
+    check(((fmi3ExitInitializationModeTYPE *)load(lib, "fmi3ExitInitializationMode"))(c),
+          "fmi3ExitInitializationMode");
+    fmi3GetFloat64TYPE *get = (fmi3GetFloat64TYPE *)load(lib, "fmi3GetFloat64");
+    fmi3DoStepTYPE *step = (fmi3DoStepTYPE *)load(lib, "fmi3DoStep");
+    for (long k = 0; k <= r->n; k++) {
+        if (r->no) check(get(c, r->ovr, r->no, r->out, r->no), "fmi3GetFloat64");
+        print_row(r, k);
+        fmi3Boolean event, terminate, early;
+        fmi3Float64 reached;
+        if (k < r->n) {
+            check(step(c, (double)k * r->h, r->h, fmi3True, &event, &terminate, &early, &reached), "fmi3DoStep");
+            if (event || terminate || early || reached != (double)k * r->h + r->h) fail("fmi3DoStep", "flags");
+        }
+    }
+    check(((fmi3TerminateTYPE *)load(lib, "fmi3Terminate"))(c), "fmi3Terminate");
+    ((fmi3FreeInstanceTYPE *)load(lib, "fmi3FreeInstance"))(c);
 }
 
 int main(int argc, char **argv)
 {
-    if (argc < 6) fail("usage", "importer BINARY GUID RESOURCE_URI STEP NSTEPS [-r VR=V]... [-i VR=V]... [-o VR]...");
-    const char *binary = argv[1], *guid = argv[2], *resources = argv[3];
-    double h = strtod(argv[4], NULL);
-    long n = strtol(argv[5], NULL, 10);
-    if (!(h > 0.0) || n < 1) fail("STEP and NSTEPS must be positive", argv[4]);
-
-    fmi2ValueReference rvr[MAX_VARS], ivr[MAX_VARS], ovr[MAX_VARS];
-    fmi2Real rval[MAX_VARS], out[MAX_VARS];
-    fmi2Integer ival[MAX_VARS];
-    size_t nr = 0, ni = 0, no = 0;
+    const int fmi3 = argc > 1 && strcmp(argv[1], "--fmi3") == 0;
+    argv += fmi3;
+    argc -= fmi3;
+    if (argc < 6)
+        fail("usage", "importer [--fmi3] BINARY GUID RESOURCE STEP NSTEPS [-r VR=V]... [-i VR=V]... [-o VR]...");
+    static Run r;
+    const char *binary = argv[1];
+    r.guid = argv[2];
+    r.resources = argv[3];
+    r.h = strtod(argv[4], NULL);
+    r.n = strtol(argv[5], NULL, 10);
+    if (!(r.h > 0.0) || r.n < 1) fail("STEP and NSTEPS must be positive", argv[4]);
     for (int a = 6; a < argc; a++) {
         if (a + 1 >= argc) fail("option without a value", argv[a]);
         const char *opt = argv[a], *arg = argv[++a];
         char *end;
         unsigned long vr = strtoul(arg, &end, 10);
-        if (nr == MAX_VARS || ni == MAX_VARS || no == MAX_VARS) fail("too many variables", arg);
+        if (r.nr == MAX_VARS || r.ni == MAX_VARS || r.no == MAX_VARS) fail("too many variables", arg);
         if (strcmp(opt, "-o") == 0 && *end == '\0') {
-            ovr[no++] = (fmi2ValueReference)vr;
+            r.ovr[r.no++] = (unsigned)vr;
         } else if (strcmp(opt, "-r") == 0 && *end == '=') {
-            rvr[nr] = (fmi2ValueReference)vr;
-            rval[nr++] = strtod(end + 1, NULL);
+            r.rvr[r.nr] = (unsigned)vr;
+            r.rval[r.nr++] = strtod(end + 1, NULL);
         } else if (strcmp(opt, "-i") == 0 && *end == '=') {
-            ivr[ni] = (fmi2ValueReference)vr;
-            ival[ni++] = (fmi2Integer)strtol(end + 1, NULL, 10);
+            r.ivr[r.ni] = (unsigned)vr;
+            r.ival[r.ni++] = (int)strtol(end + 1, NULL, 10);
         } else {
             fail("bad option (want -r VR=VALUE, -i VR=VALUE or -o VR)", arg);
         }
     }
-
     Library lib = open_library(binary);
     if (!lib) fail("cannot load", binary);
-    Api api = {
-        (fmi2GetTypesPlatformTYPE *)load(lib, "fmi2GetTypesPlatform"),
-        (fmi2GetVersionTYPE *)load(lib, "fmi2GetVersion"),
-        (fmi2InstantiateTYPE *)load(lib, "fmi2Instantiate"),
-        (fmi2FreeInstanceTYPE *)load(lib, "fmi2FreeInstance"),
-        (fmi2SetupExperimentTYPE *)load(lib, "fmi2SetupExperiment"),
-        (fmi2EnterInitializationModeTYPE *)load(lib, "fmi2EnterInitializationMode"),
-        (fmi2ExitInitializationModeTYPE *)load(lib, "fmi2ExitInitializationMode"),
-        (fmi2SetRealTYPE *)load(lib, "fmi2SetReal"),
-        (fmi2SetIntegerTYPE *)load(lib, "fmi2SetInteger"),
-        (fmi2GetRealTYPE *)load(lib, "fmi2GetReal"),
-        (fmi2DoStepTYPE *)load(lib, "fmi2DoStep"),
-        (fmi2TerminateTYPE *)load(lib, "fmi2Terminate"),
-    };
-    if (strcmp(api.getVersion(), fmi2Version) != 0) fail("fmi2GetVersion is not 2.0", api.getVersion());
-    if (strcmp(api.getTypesPlatform(), fmi2TypesPlatform) != 0)
-        fail("fmi2GetTypesPlatform is not default", api.getTypesPlatform());
-
-    fmi2CallbackFunctions cb = { logger, calloc, free, NULL, NULL };
-    fmi2Component c = api.instantiate("importer", fmi2CoSimulation, guid, resources, &cb, fmi2False, fmi2False);
-    if (!c) fail("fmi2Instantiate", "returned NULL");
-    check(api.setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
-    if (nr) check(api.setReal(c, rvr, nr, rval), "fmi2SetReal");
-    if (ni) check(api.setInteger(c, ivr, ni, ival), "fmi2SetInteger");
-    check(api.enterInitializationMode(c), "fmi2EnterInitializationMode");
-    check(api.exitInitializationMode(c), "fmi2ExitInitializationMode");
-
-    for (long k = 0; k <= n; k++) {
-        if (no) check(api.getReal(c, ovr, no, out), "fmi2GetReal");
-        printf("%ld", k);
-        for (size_t j = 0; j < no; j++) print_bits(out[j]);
-        putchar('\n');
-        if (k < n) check(api.doStep(c, (double)k * h, h, fmi2True), "fmi2DoStep");
-    }
-    check(api.terminate(c), "fmi2Terminate");
-    api.freeInstance(c);
+    if (fmi3) run_fmi3(lib, &r);
+    else run_fmi2(lib, &r);
     close_library(lib);
     return 0;
 }
