@@ -208,23 +208,38 @@ endef
 LIBFUZZER_FLAGS := -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
   -fno-omit-frame-pointer
 $(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m))))
-FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m))
-LIBFUZZERS := $(foreach m,$(MODELS),$(BUILD)/libfuzzer/$(m))
+# the same two fuzzers on the FMI 3.0 front: tests/fuzz/fmi2_on_fmi3.c turns their fmi2 calls into fmi3 calls
+FUZZ3_C := tests/fuzz/fmi2_on_fmi3.c $(LAYER3_C)
+define FUZZ3_RULES
+$(BUILD)/fuzz3/$(1): tests/fuzz/fmi_fuzz.c $(FUZZ3_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+	@mkdir -p $$(@D)
+	$(FUZZ_CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
+	  -o $$@ tests/fuzz/fmi_fuzz.c $(FUZZ3_C) $$(SRC_$(1)) -lm
+$(BUILD)/libfuzzer3/$(1): tests/fuzz/fmi_libfuzzer.c $(FUZZ3_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+	@mkdir -p $$(@D)
+	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
+	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(FUZZ3_C) $$(SRC_$(1)) -lm
+endef
+$(foreach m,$(MODELS),$(eval $(call FUZZ3_RULES,$(m))))
+FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m) $(BUILD)/fuzz3/$(m))
+LIBFUZZERS := $(foreach m,$(MODELS),$(BUILD)/libfuzzer/$(m) $(BUILD)/libfuzzer3/$(m))
 FUZZ_SEEDS ?= 1 2 3
 FUZZ_CALLS ?= 200000
 FUZZ_TIME ?= 300
 
-# libFuzzer FUZZ_TIME seconds per model (new inputs go to build/fuzz-corpus, the seeds stay untouched;
-# a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
+# libFuzzer FUZZ_TIME seconds per model and front (FMI 2.0, then FMI 3.0; new inputs go to build/fuzz-corpus,
+# the seeds stay untouched; a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
 fuzz: fuzz-needs-clang $(LIBFUZZERS) $(FUZZERS)
 	@mkdir -p $(BUILD)/fuzz-artifacts
-	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; echo "== libFuzzer $$m, $(FUZZ_TIME) s"; \
-	  $(BUILD)/libfuzzer/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
-	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m tests/fuzz/regressions \
-	    > $(BUILD)/fuzz-artifacts/$$m.log 2>&1; rc=$$?; \
+	@for f in libfuzzer libfuzzer3; do for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; \
+	  echo "== $$f $$m, $(FUZZ_TIME) s"; \
+	  $(BUILD)/$$f/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
+	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$f-$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m tests/fuzz/regressions \
+	    > $(BUILD)/fuzz-artifacts/$$f-$$m.log 2>&1; rc=$$?; \
 	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
-	    $(BUILD)/fuzz-artifacts/$$m.log; test $$rc -eq 0 || exit 1; done
-	@for m in $(MODELS); do for s in $(FUZZ_SEEDS); do $(BUILD)/fuzz/$$m $$s $(FUZZ_CALLS) || exit 1; done; done
+	    $(BUILD)/fuzz-artifacts/$$f-$$m.log; test $$rc -eq 0 || exit 1; done; done
+	@for f in fuzz fuzz3; do for m in $(MODELS); do for s in $(FUZZ_SEEDS); do \
+	  $(BUILD)/$$f/$$m $$s $(FUZZ_CALLS) || exit 1; done; done; done
 
 fuzz-needs-clang:
 	@command -v clang >/dev/null 2>&1 || { echo "make fuzz: clang is missing (apt-get install -y clang)"; exit 1; }

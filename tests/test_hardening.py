@@ -11,7 +11,8 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from fmuutil import MODELS, ROOT, Fmu, expect_error
-LIBFUZZER = ROOT / "build" / "libfuzzer"
+# the libFuzzer harness on each front: FMI 2.0, and FMI 3.0 through tests/fuzz/fmi2_on_fmi3.c
+LIBFUZZER = {2: ROOT / "build" / "libfuzzer", 3: ROOT / "build" / "libfuzzer3"}
 
 
 def get_reals(inst, names):
@@ -318,13 +319,14 @@ SHORT_RUNS = 4000       # the seed corpus plus a short exploration; `make fuzz` 
 
 
 @pytest.mark.fuzz
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("model", MODELS)
-def test_libfuzzer_short_run_finds_nothing(model, tmp_path):
+def test_libfuzzer_short_run_finds_nothing(model, tmp_path, fmi):
     """libFuzzer + ASan/UBSan (incl. float-cast-overflow) over FMI call sequences, from the seed corpus;
     the harness aborts on a broken property, the sanitizers on any report: exit status 0 means none."""
     if shutil.which("clang") is None:
         pytest.skip("clang is not installed: apt-get install -y clang to run the libFuzzer harness")
-    exe = LIBFUZZER / model
+    exe = LIBFUZZER[fmi] / model
     subprocess.run(["make", "-s", str(exe.relative_to(ROOT))], cwd=ROOT, check=True, capture_output=True)
     seeds = ROOT / "tests" / "fuzz" / "corpus" / model
     assert len(list(seeds.iterdir())) >= 5
@@ -339,13 +341,14 @@ REGRESSIONS = ROOT / "tests" / "fuzz" / "regressions"
 
 
 @pytest.mark.fuzz
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("model", MODELS)
-def test_fuzz_regressions_stay_fixed(model, tmp_path):
+def test_fuzz_regressions_stay_fixed(model, tmp_path, fmi):
     """Every libFuzzer finding kept in tests/fuzz/regressions runs clean against every model (-runs=0
     executes exactly the given inputs)."""
     if shutil.which("clang") is None:
         pytest.skip("clang is not installed: apt-get install -y clang to run the libFuzzer harness")
-    exe = LIBFUZZER / model
+    exe = LIBFUZZER[fmi] / model
     subprocess.run(["make", "-s", str(exe.relative_to(ROOT))], cwd=ROOT, check=True, capture_output=True)
     inputs = sorted(p for p in REGRESSIONS.iterdir() if p.suffix != ".md")
     assert inputs

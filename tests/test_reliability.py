@@ -7,15 +7,17 @@ import pytest
 from fmuutil import MODELS, ROOT, Fmu
 from harness_util import cli
 
-FUZZ = ROOT / "build" / "fuzz"
+# the property fuzzer on each front: build/fuzz (FMI 2.0), build/fuzz3 (FMI 3.0, tests/fuzz/fmi2_on_fmi3.c)
+FUZZ = {2: ROOT / "build" / "fuzz", 3: ROOT / "build" / "fuzz3"}
 
 
 @pytest.mark.fuzz
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("seed", [11, 12])
-def test_fuzzed_call_sequences_break_no_property(model, seed):
+def test_fuzzed_call_sequences_break_no_property(model, seed, fmi):
     """CI's short version of `make fuzz`: 3e4 random calls per seed, sanitizers abort on any report."""
-    exe = FUZZ / model
+    exe = FUZZ[fmi] / model
     assert exe.exists(), f"{exe} is missing: make test builds it"
     p = subprocess.run([str(exe), str(seed), "30000"], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout + p.stderr

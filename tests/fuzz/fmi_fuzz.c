@@ -97,10 +97,11 @@ static double random_value(const FmuVariable *v, int *odd)
     return lo + (hi - lo) * (double)(next() % 100000) / 99999.0;
 }
 
+/* an unknown value reference lies beyond FMU_VR_TIME, the FMI 3.0 time variable */
 static fmi2ValueReference random_vr(int *unknown)
 {
     *unknown = chance(5);
-    return *unknown ? (fmi2ValueReference)(FMU_NVARS + pick(1000)) : (fmi2ValueReference)pick(FMU_NVARS);
+    return *unknown ? (fmi2ValueReference)(FMU_VR_TIME + 1 + pick(1000)) : (fmi2ValueReference)pick(FMU_NVARS);
 }
 
 static void instantiate(Slot *s)

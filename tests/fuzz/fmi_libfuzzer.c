@@ -69,7 +69,7 @@ static double real_value(Input *in, const FmuVariable *v)
 static fmi2ValueReference any_vr(Input *in, int type)
 {
     unsigned k = u8(in);
-    if (k >= 250) return (fmi2ValueReference)(FMU_NVARS + u16(in));   /* unknown */
+    if (k >= 250) return (fmi2ValueReference)(FMU_VR_TIME + 1 + u16(in));   /* unknown in both standards */
     if (type >= 0) {                                                 /* mostly the requested type */
         int match[FMU_NVARS], n = 0;
         for (int i = 0; i < FMU_NVARS; i++)
