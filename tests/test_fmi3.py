@@ -21,7 +21,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
-from fmuutil import MODELS, fmu_path
+from fmuutil import MODELS, ROOT, fmu_path
+from harness_util import cli
 
 FLOAT = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 # inputs of each run: the plant at its 30 Hz operating point with the paper's disturbance (eq. 16), the
@@ -272,3 +273,20 @@ def test_fmi3_dead_time_history_stays_bounded():
     assert 2.0 / (min_gap + 1e-4) <= n <= 2.0 / min_gap + 3
     assert inst.fmu.getFloat64([inst.vr["y"]]) == [0.0]        # still the initial flow, 1000 s back
     inst.free()
+
+
+# ---- the exports take FMI 2.0 FMUs only, and say so --------------------------------------------------------
+
+@pytest.mark.parametrize("command", ["ssp", "container"])
+def test_exports_refuse_an_fmi3_fmu_in_one_line(tmp_path, command):
+    text = (ROOT / "scenarios" / "paper_step.toml").read_text()
+    plant = fmu_path("GlueDosingPlant", 3)
+    text = text.replace('"../build/fmus/GlueDosingPlant.fmu"', f'"{plant.as_posix()}"')
+    text = text.replace('"../build/fmus/HgoSmcDsc.fmu"', f'"{fmu_path("HgoSmcDsc").as_posix()}"')
+    scenario_file = tmp_path / "fmi3_plant.toml"
+    scenario_file.write_text(text)
+    out = tmp_path / ("x.ssp" if command == "ssp" else "x.fmu")
+    p = cli(command, str(scenario_file), "--out", str(out))
+    assert p.returncode == 2 and not out.exists()
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "plant is an FMI 3.0 FMU" in lines[0] and "takes FMI 2.0 FMUs only" in lines[0], lines

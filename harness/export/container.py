@@ -28,6 +28,7 @@ from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescrip
 from ..files import write_atomic
 from ..errors import ScenarioError
 from ..scenario import Scenario, split_name
+from . import require_fmi2
 
 
 def _variable(name: str, causality: str, start: str | None = None, variability: str = "continuous"
@@ -66,6 +67,7 @@ def keep_platforms(container: Path, carried: set[str]) -> None:
 
 def build(sc: Scenario, out: Path, name: str) -> Path:
     """Write the container FMU `out` for the scenario (temporary name, then rename)."""
+    require_fmi2(sc, "container export")
     comps, mvars = {}, {}
     for inst, spec in sc.fmus.items():
         md = read_model_description(str(spec.path))

@@ -21,6 +21,7 @@ from ..errors import ScenarioError
 from ..files import write_atomic
 from ..fmu import Unpacked
 from ..scenario import Scenario, split_name
+from . import require_fmi2
 
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -119,6 +120,7 @@ def system_structure(sc: Scenario, models: dict[str, Unpacked], system: str,
 
 def export(sc: Scenario, out: Path, system: str, extra: list[str] | None = None) -> Path:
     """Write the .ssp archive `out` (temporary name, then rename)."""
+    require_fmi2(sc, "SSP export")
     models = {inst: Unpacked(spec.path) for inst, spec in sc.fmus.items()}
     try:
         rows = bindings(sc, models)
