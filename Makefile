@@ -190,37 +190,30 @@ $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 FUZZ_CC := $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(CC))
 SANITIZE := -fsanitize=address,undefined$(if $(filter clang,$(FUZZ_CC)),$(comma)float-cast-overflow) \
   -fno-sanitize-recover=all -fno-omit-frame-pointer
+# $(1) = model, $(2) = "" (FMI 2.0 front) or 3 (FMI 3.0 front: tests/fuzz/fmi2_on_fmi3.c turns the harnesses'
+# fmi2 calls into fmi3 calls), $(3) = the layer sources of that front
 define FUZZ_RULES
-$(BUILD)/fuzz/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+$(BUILD)/fuzz$(2)/$(1): tests/fuzz/fmi_fuzz.c $(3) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	$(FUZZ_CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
-	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
+	  -o $$@ tests/fuzz/fmi_fuzz.c $(3) $$(SRC_$(1)) -lm
+# coverage-guided libFuzzer harness (clang only)
+$(BUILD)/libfuzzer$(2)/$(1): tests/fuzz/fmi_libfuzzer.c $(3) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+	@mkdir -p $$(@D)
+	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
+	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(3) $$(SRC_$(1)) -lm
+endef
+define MEMCHECK_RULES
 $(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
 	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
-# coverage-guided libFuzzer harness (clang only)
-$(BUILD)/libfuzzer/$(1): tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
-	@mkdir -p $$(@D)
-	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
-	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $$(SRC_$(1)) -lm
 endef
 LIBFUZZER_FLAGS := -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
   -fno-omit-frame-pointer
-$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m))))
-# the same two fuzzers on the FMI 3.0 front: tests/fuzz/fmi2_on_fmi3.c turns their fmi2 calls into fmi3 calls
-FUZZ3_C := tests/fuzz/fmi2_on_fmi3.c $(LAYER3_C)
-define FUZZ3_RULES
-$(BUILD)/fuzz3/$(1): tests/fuzz/fmi_fuzz.c $(FUZZ3_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
-	@mkdir -p $$(@D)
-	$(FUZZ_CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
-	  -o $$@ tests/fuzz/fmi_fuzz.c $(FUZZ3_C) $$(SRC_$(1)) -lm
-$(BUILD)/libfuzzer3/$(1): tests/fuzz/fmi_libfuzzer.c $(FUZZ3_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
-	@mkdir -p $$(@D)
-	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
-	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(FUZZ3_C) $$(SRC_$(1)) -lm
-endef
-$(foreach m,$(MODELS),$(eval $(call FUZZ3_RULES,$(m))))
+$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m),,$(LAYER_C))))
+$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m),3,tests/fuzz/fmi2_on_fmi3.c $(LAYER3_C))))
+$(foreach m,$(MODELS),$(eval $(call MEMCHECK_RULES,$(m))))
 FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m) $(BUILD)/fuzz3/$(m))
 LIBFUZZERS := $(foreach m,$(MODELS),$(BUILD)/libfuzzer/$(m) $(BUILD)/libfuzzer3/$(m))
 FUZZ_SEEDS ?= 1 2 3
