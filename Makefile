@@ -267,14 +267,18 @@ run: fmus
 
 # fast tier: everything but the slow, Dask, other-tool, wine, qemu and fuzz tests (<= 30 s)
 FAST := not slow and not dask and not interop and not wine and not qemu and not fuzz
-check: fmus $(IMPORTERS)
+# the binaries build on BUILD_JOBS processes first (52 cross-compiles: the FMI 2.0 and 3.0 binaries of every model)
+BUILD_JOBS ?= 2
+check: $(STAMP)
+	$(MAKE) -j$(BUILD_JOBS) fmus $(IMPORTERS)
 	$(PY) -m pytest -q -n 2 -m "$(FAST)" tests
 
 # -rs: a test skipped for a missing tool (wine, clang, ECOS's libtbb12) says so in one line. The suite runs
 # on PYTEST_WORKERS processes (pytest-xdist): most tests wait on FMU calls, Dask or wine subprocesses.
 HAVE_CLANG := $(shell command -v clang 2>/dev/null)
 PYTEST_WORKERS ?= 3
-test: fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
+test: $(STAMP)
+	$(MAKE) -j$(BUILD_JOBS) fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
 	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal tests
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp
