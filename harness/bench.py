@@ -56,6 +56,50 @@ def _libcosim(sc: scenario.Scenario) -> float | None:
     return run_libcosim(sc, [])[2]
 
 
+def mixed_types() -> list[tuple[str, float, float]]:
+    """us/step of a mixed-type system of two pythonfmu FMUs (tests/data/pyfmus: Stair -> Echo, Integer, Integer ->
+    Real and Boolean connections): compute alone, native loop, Python loop, and with a String connection too
+    (typed Python loop). Empty if pythonfmu (a dev dependency) is missing."""
+    import subprocess
+    import sys
+    import tempfile
+    try:
+        import pythonfmu  # noqa: F401
+    except ImportError:
+        return []
+    with tempfile.TemporaryDirectory() as d:
+        for model in ("Stair", "Echo"):
+            subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f",
+                            str(ROOT / "tests" / "data" / "pyfmus" / f"{model}.py"), "-d", d], check=True,
+                           capture_output=True)
+        conns = [("stair.count", "echo.n_in"), ("stair.count", "echo.r_in"), ("stair.flag", "echo.b_in")]
+
+        def system(strings: bool) -> scenario.Scenario:
+            links = conns + ([("stair.label", "echo.s_in")] if strings else [])
+            text = ('name = "mixed"\n[experiment]\nstop_time = 1.0\nstep = 1e-3\n'
+                    f'[fmus.stair]\npath = "{d}/Stair.fmu"\n[fmus.echo]\npath = "{d}/Echo.fmu"\n'
+                    + "".join(f'[[connections]]\nfrom = "{a}"\nto = "{b}"\n' for a, b in links)
+                    + '[record]\nvariables = ["stair.count", "stair.x", "echo.n_out", "echo.b_out"'
+                    + (', "echo.s_out"' if strings else "") + "]\n")
+            path = Path(d) / f"mixed_{strings}.toml"
+            path.write_text(text)
+            return scenario.load(path)[0]
+        sc, with_strings = system(False), system(True)
+        pool = Pool()
+        try:
+            n = sc.n_steps
+            compute = _best(lambda: _harness(_compute_only(sc), pool, "native")) / n * 1e6
+            nat = _best(lambda: _harness(sc, pool, "native")) / n * 1e6
+            py = _best(lambda: _harness(sc, pool, "python")) / n * 1e6
+            typed = _best(lambda: _harness(with_strings, pool, "python")) / n * 1e6
+        finally:
+            pool.close()
+    return [("mixed types (2 pythonfmu FMUs): compute alone", compute, 1.0),
+            ("mixed types: Integer/Boolean, native loop", nat, nat / compute),
+            ("mixed types: Integer/Boolean, Python loop", py, py / compute),
+            ("mixed types: + a String connection (typed Python loop)", typed, typed / compute)]
+
+
 def sweep_scaling() -> list[tuple[str, float, float]]:
     """Runs per second of scenarios/robustness.toml (200 runs) with 1 and 2 local workers."""
     import tempfile
@@ -80,6 +124,22 @@ def sweep_scaling() -> list[tuple[str, float, float]]:
             ("local cluster start-up: s", startup, 1.0)]
 
 
+def child_costs() -> tuple[float, float]:
+    """Seconds to start a runner child and answer its first job, and of one further job round trip."""
+    from .isolation.runner import Runner
+    starts, trips = [], []
+    for _ in range(REPEAT):
+        with Runner() as child:
+            t0 = time.perf_counter()
+            child.call("os:getpid")
+            t1 = time.perf_counter()
+            for _ in range(100):
+                child.call("os:getpid")
+            starts.append(t1 - t0)
+            trips.append((time.perf_counter() - t1) / 100)
+    return min(starts), min(trips)
+
+
 def main() -> None:
     """Print the benchmark table."""
     sc = scenario.load(PAPER)[0]
@@ -97,6 +157,12 @@ def main() -> None:
                  (f"paper_step: harness, {engine} loop (sources, 2 connections, recording)", harness,
                   harness / compute),
                  ("paper_step: harness, Python reference loop", python, python / compute)]
+        isolated = copy.deepcopy(short)
+        for spec in isolated.fmus.values():
+            spec.isolation = "process"
+        remote = _best(lambda: _harness(isolated, pool, "python"), 1) / short.n_steps * 1e6
+        rows.append(("paper_step: every FMU in a process of its own (--isolate, Python loop)", remote,
+                     remote / compute))
         lc = _libcosim(sc)
         if lc is not None:
             rows.append(("paper_step: libcosim (libcosimpy)", lc / n * 1e6, lc / n * 1e6 / compute))
@@ -106,6 +172,7 @@ def main() -> None:
         p_fmpy = _best(lambda: _fmpy_simulate(2.0, 1e-4), 1) / plant.n_steps * 1e6
         rows += [("plant alone: compute", p_compute, 1.0), ("plant alone: harness", p_harness, p_harness / p_compute),
                  ("plant alone: fmpy simulate_fmu", p_fmpy, p_fmpy / p_compute)]
+        rows += mixed_types()
     finally:
         pool.close()
     print(f"{'measurement':<74} {'us/step':>10} {'x compute':>10}")
@@ -113,6 +180,10 @@ def main() -> None:
         print(f"{name:<74} {us:10.3f} {ratio:10.2f}")
     print(f"\nharness overhead over compute, paper_step: {harness - compute:.3f} us/step "
           f"(target <= 1.5 us for two FMUs; ratio {harness / compute:.2f}, target <= 1.2)")
+    start, job = child_costs()
+    print(f"\n{'run in a child process (crash isolation of harness run, sweeps, tune)':<74} {'s':>10}")
+    print(f"{'start-up of a child (once per harness run, once per sweep worker)':<74} {start:10.4f}")
+    print(f"{'one job round trip (per sweep run, beyond the run itself)':<74} {job:10.6f}")
     print(f"\n{'sweep':<74} {'value':>10} {'ratio':>10}")
     for name, value, ratio in sweep_scaling():
         print(f"{name:<74} {value:10.4f} {ratio:10.2f}")
