@@ -1,7 +1,7 @@
 # Glue-dosing FMU co-simulation toolchain.
 #   make run    set up, build the FMUs, run the paper scenario, write results
 #   make test   set up, build the FMUs, run the test suite
-#   make fmus   build every FMU into build/fmus/<ModelIdentifier>.fmu
+#   make fmus   build every FMU: build/fmus/<ModelIdentifier>.fmu (FMI 2.0), build/fmus/fmi3/<ModelIdentifier>.fmu (FMI 3.0)
 
 PYTHON ?= python3
 VENV   := .venv
@@ -14,8 +14,13 @@ STAMP  := $(VENV)/.installed
 # FMI 2.0 headers from the installed fmpy package (evaluated when a recipe runs)
 FMI_INC = $(shell $(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')
 
+# The layer: a version-neutral core and two fronts (fmi2_*.c, fmi3_*.c); an FMI 2.0 binary is the core with
+# the FMI 2.0 front (LAYER_C), an FMI 3.0 binary the core with the FMI 3.0 front (LAYER3_C).
 LAYER_H   := $(wildcard fmu-src/fmi/*.h)
-LAYER_C   := $(filter-out fmu-src/fmi/gen_md.c,$(wildcard fmu-src/fmi/*.c))
+LAYER2_H  := $(filter-out fmu-src/fmi/fmi3_%,$(LAYER_H))
+CORE_C    := $(filter-out fmu-src/fmi/gen_md.c fmu-src/fmi/fmi2_% fmu-src/fmi/fmi3_%,$(wildcard fmu-src/fmi/*.c))
+LAYER_C   := $(CORE_C) $(wildcard fmu-src/fmi/fmi2_*.c)
+LAYER3_C  := $(CORE_C) $(wildcard fmu-src/fmi/fmi3_*.c)
 
 # Model discovery: every folder <root>/<name>/ with a config.h under MODEL_ROOTS is a model; its
 # identifier is config.h's MODEL_IDENTIFIER, its sources the folder's *.c plus the shared sources its
@@ -38,7 +43,8 @@ HDR_$(2) := $$(wildcard $(1)/*.h) $$(foreach d,$$(sort $$(dir $$(SHARED_$(2)))),
 endef
 $(foreach d,$(MODEL_DIRS),$(eval $(call DISCOVER,$(d),$(call model_id,$(d)))))
 
-FMUS := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
+FMUS  := $(foreach m,$(MODELS),$(BUILD)/fmus/$(m).fmu)
+FMUS3 := $(foreach m,$(MODELS),$(BUILD)/fmus/fmi3/$(m).fmu)
 
 .PHONY: all venv fmus importers run check test bench ssp container fuzz fuzz-coverage fuzz-needs-clang memcheck \
   clean FORCE
@@ -51,9 +57,10 @@ $(STAMP): constraints.txt pyproject.toml
 	PIP_CONSTRAINT=constraints.txt $(VENV)/bin/pip install --disable-pip-version-check -q -e ".[build,sweep,interop,dev]"
 	touch $@
 
-fmus: $(FMUS) $(BUILD)/harness/libcosimloop.so $(BUILD)/models.txt
+fmus: $(FMUS) $(FMUS3) $(BUILD)/harness/libcosimloop.so $(BUILD)/models.txt
 
 # the discovered models, one "identifier folder" line each: tests and docs read the model list from here
+# (their FMUs: build/fmus/<identifier>.fmu, FMI 2.0, and build/fmus/fmi3/<identifier>.fmu, FMI 3.0)
 $(BUILD)/models.txt: FORCE
 	@mkdir -p $(@D)
 	@printf '%s\n' $(foreach m,$(MODELS),"$(m) $(DIR_$(m))") > $@.tmp
@@ -66,52 +73,85 @@ $(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
 	$(CC) $(CFLAGS) -shared -I$(FMI_INC) -o $@ $<
 
 # ---- Platform binaries ----------------------------------------------------------------------------------
-# Every FMU carries one binary per FMI 2.0 desktop platform, all cross-compiled from the same sources by the
-# pinned zig C compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3.
-# linux64 links against glibc 2.17 symbols (loads on RHEL 7/8 and newer). Output: build/<model>/<platform>/.
-PLATFORMS ?= linux64 win64 darwin64 win32
+# Every FMU carries one binary per platform, all cross-compiled from the same sources by the pinned zig C
+# compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3 (and llvm-lipo, Debian
+# `llvm`, to merge the universal macOS library). Both Linux architectures link against glibc 2.17 symbols
+# (load on RHEL 7/8 and newer). -ffp-contract=off: no fused multiply-add, so aarch64 computes what x86_64 does.
+# A binary is built for a (standard, target) pair; the platform folders name them:
+#   FMI 2.0 (PLATFORMS):  linux64 win64 win32 darwin64 (universal: x86_64 + arm64) aarch64-linux aarch64-darwin
+#   FMI 3.0 (PLATFORMS3): x86_64-linux aarch64-linux x86_64-windows x86-windows x86_64-darwin aarch64-darwin
+# Output: build/<model>/<FMI 2.0 folder>/ and build/<model>/fmi3/<FMI 3.0 folder>/.
+ALL_PLATFORMS  := linux64 win64 darwin64 win32 aarch64-linux aarch64-darwin
+ALL_PLATFORMS3 := x86_64-linux aarch64-linux x86_64-windows x86-windows x86_64-darwin aarch64-darwin
+PLATFORMS  ?= $(ALL_PLATFORMS)
+# PLATFORMS=linux64 alone (quick iteration) builds the FMI 3.0 FMUs for x86_64-linux alone as well
+PLATFORMS3 ?= $(if $(filter-out linux64,$(PLATFORMS)),$(ALL_PLATFORMS3),x86_64-linux)
 ZIG_CC    := $(PY) -m ziglang cc
-TARGET_linux64  := x86_64-linux-gnu.2.17
-TARGET_win64    := x86_64-windows-gnu
-TARGET_win32    := x86-windows-gnu
-TARGET_darwin64 := x86_64-macos
-EXT_linux64 := so
-EXT_win64   := dll
-EXT_win32   := dll
-EXT_darwin64 := dylib
-PLATFORM_FLAGS_linux64 := -fPIC
-PLATFORM_FLAGS_darwin64 = -Wl,-install_name,@rpath/$$(@F)
-PLATFORM_LIBS_linux64  := -lm
-PLATFORM_CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden
-platform_binary  = $(BUILD)/$(1)/$(2)/$(1).$(EXT_$(2))
+LIPO      := $(shell for t in llvm-lipo llvm-lipo-19 llvm-lipo-18 llvm-lipo-17 llvm-lipo-16 llvm-lipo-15 llvm-lipo-14; do command -v $$t && break; done)
+# FMI 3.0 folder of each FMI 2.0 folder (same target); darwin64 is the merge of the two darwin slices
+TUPLE_linux64 := x86_64-linux
+TUPLE_win64   := x86_64-windows
+TUPLE_win32   := x86-windows
+TUPLE_darwin64-x86_64 := x86_64-darwin
+TUPLE_aarch64-linux   := aarch64-linux
+TUPLE_aarch64-darwin  := aarch64-darwin
+TARGET_x86_64-linux   := x86_64-linux-gnu.2.17
+TARGET_aarch64-linux  := aarch64-linux-gnu.2.17
+TARGET_x86_64-windows := x86_64-windows-gnu
+TARGET_x86-windows    := x86-windows-gnu
+TARGET_x86_64-darwin  := x86_64-macos
+TARGET_aarch64-darwin := aarch64-macos
+ext = $(if $(findstring linux,$(1)),so,$(if $(findstring darwin,$(1)),dylib,dll))
+target_flags = $(if $(findstring linux,$(1)),-fPIC,$(if $(findstring darwin,$(1)),-Wl$(comma)-install_name$(comma)@rpath/$$(@F)))
+target_libs  = $(if $(findstring linux,$(1)),-lm)
+PLATFORM_CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off
+comma := ,
+platform_binary   = $(BUILD)/$(1)/$(2)/$(1).$(call ext,$(2))
 platform_binaries = $(foreach p,$(PLATFORMS),$(call platform_binary,$(1),$(p)))
+platform3_binary   = $(BUILD)/$(1)/fmi3/$(2)/$(1).$(call ext,$(2))
+platform3_binaries = $(foreach p,$(PLATFORMS3),$(call platform3_binary,$(1),$(p)))
 
-# $(1) = model identifier, $(2) = platform
-define PLATFORM_RULES
-$(call platform_binary,$(1),$(2)): $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+# $(1) = model, $(2) = output file, $(3) = FMI 3.0 folder (the target), $(4) = layer sources
+define ZIG_RULE
+$(2): $(4) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
-	$(ZIG_CC) -target $(TARGET_$(2)) $(PLATFORM_CFLAGS) $(PLATFORM_FLAGS_$(2)) -shared -I$$(FMI_INC) \
-	  -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(LAYER_C) $$(SRC_$(1)) $(PLATFORM_LIBS_$(2))
+	$(ZIG_CC) -target $(TARGET_$(3)) $(PLATFORM_CFLAGS) $(call target_flags,$(3)) -shared -I$$(FMI_INC) \
+	  -Ifmu-src/fmi $$(INC_$(1)) -o $$@ $(4) $$(SRC_$(1)) $(call target_libs,$(3))
 endef
-$(foreach m,$(MODELS),$(foreach p,$(PLATFORMS),$(eval $(call PLATFORM_RULES,$(m),$(p)))))
+# $(1) = model
+define PLATFORM_RULES
+$(foreach f,linux64 win64 win32 darwin64-x86_64 aarch64-linux aarch64-darwin,
+$(eval $(call ZIG_RULE,$(1),$(call platform_binary,$(1),$(f)),$(TUPLE_$(f)),$(LAYER_C))))
+$(foreach t,$(ALL_PLATFORMS3),$(eval $(call ZIG_RULE,$(1),$(call platform3_binary,$(1),$(t)),$(t),$(LAYER3_C))))
+$(call platform_binary,$(1),darwin64): $(call platform_binary,$(1),darwin64-x86_64) $(call platform_binary,$(1),aarch64-darwin)
+	@test -n "$(LIPO)" || { echo "make: llvm-lipo is missing (apt-get install -y llvm)"; exit 1; }
+	@mkdir -p $$(@D)
+	$(LIPO) -create -output $$@ $$^
+endef
+$(foreach m,$(MODELS),$(eval $(call PLATFORM_RULES,$(m))))
 
-# The C importer of the platform tests (tests/importer/importer.c), built for linux64 (gcc) and, with the same
-# zig targets, for win64/win32: tests/test_platforms.py runs the Windows binaries through it under wine.
-IMPORTER_PLATFORMS := linux64 $(filter win64 win32,$(PLATFORMS))
+# The C importer of the platform tests (tests/importer/importer.c, FMI 2.0 and 3.0), built for linux64 (gcc)
+# and, with the same zig targets, for win64/win32 and aarch64-linux: tests/test_platforms.py runs the Windows
+# binaries through it under wine and the aarch64 ones under qemu-aarch64.
+IMPORTER_PLATFORMS := linux64 $(filter win64 win32 aarch64-linux,$(PLATFORMS))
 EXE_linux64 :=
+EXE_aarch64-linux :=
 EXE_win64   := .exe
 EXE_win32   := .exe
 IMPORTERS := $(foreach p,$(IMPORTER_PLATFORMS),$(BUILD)/importer/$(p)/importer$(EXE_$(p)))
 $(BUILD)/importer/linux64/importer: tests/importer/importer.c $(STAMP)
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -I$(FMI_INC) -o $@ $< -ldl
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -ffp-contract=off -I$(FMI_INC) -o $@ $< -ldl
+$(BUILD)/importer/aarch64-linux/importer: tests/importer/importer.c $(STAMP)
+	@mkdir -p $(@D)
+	$(ZIG_CC) -target $(TARGET_aarch64-linux) -std=c99 -O2 -Wall -Wextra -Werror -ffp-contract=off -I$(FMI_INC) -o $@ $< -ldl
 $(BUILD)/importer/%/importer.exe: tests/importer/importer.c $(STAMP)
 	@mkdir -p $(@D)
-	$(ZIG_CC) -target $(TARGET_$*) -std=c99 -O2 -Wall -Wextra -Werror -I$(FMI_INC) -o $@ $<
+	$(ZIG_CC) -target $(TARGET_$(TUPLE_$*)) -std=c99 -O2 -Wall -Wextra -Werror -ffp-contract=off -I$(FMI_INC) -o $@ $<
 importers: $(IMPORTERS)
 # ---------------------------------------------------------------------------------------------------------
 
-# $(1) = model identifier
+# $(1) = model identifier: the FMI 2.0 FMU build/fmus/<model>.fmu and the FMI 3.0 FMU build/fmus/fmi3/<model>.fmu
 define FMU_RULES
 $(BUILD)/$(1)/gen_md: fmu-src/fmi/gen_md.c fmu-src/fmi/variables.c $$(SRC_$(1)) $$(HDR_$(1)) $(LAYER_H) $(STAMP)
 	@mkdir -p $$(@D)
@@ -126,51 +166,73 @@ $(BUILD)/fmus/$(1).fmu: $(BUILD)/$(1)/modelDescription.xml $$(call platform_bina
 	@mkdir -p $$(@D)
 	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/modelDescription.xml $$(FMI_INC) $$@ \
 	  $(foreach p,$(PLATFORMS),--binary $(p)=$(call platform_binary,$(1),$(p))) \
-	  --sources $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1))
+	  --sources $(LAYER_C) $(LAYER2_H) $$(SRC_$(1)) $$(HDR_$(1))
+
+$(BUILD)/$(1)/fmi3/modelDescription.xml: $(BUILD)/$(1)/gen_md
+	@mkdir -p $$(@D)
+	$$< --fmi3 > $$@.tmp && mv $$@.tmp $$@
+$(BUILD)/$(1)/fmi3/buildDescription.xml: $(BUILD)/$(1)/gen_md
+	@mkdir -p $$(@D)
+	$$< --build-description $(LAYER3_C) $$(SRC_$(1)) > $$@.tmp && mv $$@.tmp $$@
+
+$(BUILD)/fmus/fmi3/$(1).fmu: $(BUILD)/$(1)/fmi3/modelDescription.xml $(BUILD)/$(1)/fmi3/buildDescription.xml \
+  $$(call platform3_binaries,$(1)) fmu-src/package.py
+	@mkdir -p $$(@D)
+	$(PY) fmu-src/package.py $(1) $(BUILD)/$(1)/fmi3/modelDescription.xml $$(FMI_INC) $$@ \
+	  $(foreach p,$(PLATFORMS3),--binary $(p)=$(call platform3_binary,$(1),$(p))) \
+	  --sources $(LAYER3_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) \
+	  --build-description $(BUILD)/$(1)/fmi3/buildDescription.xml
 endef
 $(foreach m,$(MODELS),$(eval $(call FMU_RULES,$(m))))
 
 # the FMI API fuzzer (tests/fuzz) linked with each model, under ASan + UBSan, and a plain build for valgrind.
 # With clang (preferred) the sanitizers include float-cast-overflow, which gcc's UBSan does not check.
-comma := ,
 FUZZ_CC := $(shell command -v clang >/dev/null 2>&1 && echo clang || echo $(CC))
 SANITIZE := -fsanitize=address,undefined$(if $(filter clang,$(FUZZ_CC)),$(comma)float-cast-overflow) \
   -fno-sanitize-recover=all -fno-omit-frame-pointer
+# $(1) = model, $(2) = "" (FMI 2.0 front) or 3 (FMI 3.0 front: tests/fuzz/fmi2_on_fmi3.c turns the harnesses'
+# fmi2 calls into fmi3 calls), $(3) = the layer sources of that front
 define FUZZ_RULES
-$(BUILD)/fuzz/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+$(BUILD)/fuzz$(2)/$(1): tests/fuzz/fmi_fuzz.c $(3) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	$(FUZZ_CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
-	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
+	  -o $$@ tests/fuzz/fmi_fuzz.c $(3) $$(SRC_$(1)) -lm
+# coverage-guided libFuzzer harness (clang only)
+$(BUILD)/libfuzzer$(2)/$(1): tests/fuzz/fmi_libfuzzer.c $(3) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+	@mkdir -p $$(@D)
+	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
+	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(3) $$(SRC_$(1)) -lm
+endef
+define MEMCHECK_RULES
 $(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	$(CC) -std=c99 -O1 -g -Wall -Wextra -Werror -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
 	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
-# coverage-guided libFuzzer harness (clang only)
-$(BUILD)/libfuzzer/$(1): tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
-	@mkdir -p $$(@D)
-	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
-	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(LAYER_C) $$(SRC_$(1)) -lm
 endef
 LIBFUZZER_FLAGS := -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
   -fno-omit-frame-pointer
-$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m))))
-FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m))
-LIBFUZZERS := $(foreach m,$(MODELS),$(BUILD)/libfuzzer/$(m))
+$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m),,$(LAYER_C))))
+$(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m),3,tests/fuzz/fmi2_on_fmi3.c $(LAYER3_C))))
+$(foreach m,$(MODELS),$(eval $(call MEMCHECK_RULES,$(m))))
+FUZZERS := $(foreach m,$(MODELS),$(BUILD)/fuzz/$(m) $(BUILD)/fuzz3/$(m))
+LIBFUZZERS := $(foreach m,$(MODELS),$(BUILD)/libfuzzer/$(m) $(BUILD)/libfuzzer3/$(m))
 FUZZ_SEEDS ?= 1 2 3
 FUZZ_CALLS ?= 200000
 FUZZ_TIME ?= 300
 
-# libFuzzer FUZZ_TIME seconds per model (new inputs go to build/fuzz-corpus, the seeds stay untouched;
-# a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
+# libFuzzer FUZZ_TIME seconds per model and front (FMI 2.0, then FMI 3.0; new inputs go to build/fuzz-corpus,
+# the seeds stay untouched; a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
 fuzz: fuzz-needs-clang $(LIBFUZZERS) $(FUZZERS)
 	@mkdir -p $(BUILD)/fuzz-artifacts
-	@for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; echo "== libFuzzer $$m, $(FUZZ_TIME) s"; \
-	  $(BUILD)/libfuzzer/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
-	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m tests/fuzz/regressions \
-	    > $(BUILD)/fuzz-artifacts/$$m.log 2>&1; rc=$$?; \
+	@for f in libfuzzer libfuzzer3; do for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; \
+	  echo "== $$f $$m, $(FUZZ_TIME) s"; \
+	  $(BUILD)/$$f/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
+	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$f-$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m tests/fuzz/regressions \
+	    > $(BUILD)/fuzz-artifacts/$$f-$$m.log 2>&1; rc=$$?; \
 	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
-	    $(BUILD)/fuzz-artifacts/$$m.log; test $$rc -eq 0 || exit 1; done
-	@for m in $(MODELS); do for s in $(FUZZ_SEEDS); do $(BUILD)/fuzz/$$m $$s $(FUZZ_CALLS) || exit 1; done; done
+	    $(BUILD)/fuzz-artifacts/$$f-$$m.log; test $$rc -eq 0 || exit 1; done; done
+	@for f in fuzz fuzz3; do for m in $(MODELS); do for s in $(FUZZ_SEEDS); do \
+	  $(BUILD)/$$f/$$m $$s $(FUZZ_CALLS) || exit 1; done; done; done
 
 fuzz-needs-clang:
 	@command -v clang >/dev/null 2>&1 || { echo "make fuzz: clang is missing (apt-get install -y clang)"; exit 1; }
@@ -203,9 +265,12 @@ run: fmus
 	$(PY) -m harness run scenarios/compare_controllers.toml --out results/compare_controllers --force
 	@echo "results/<run>/: result.csv, metrics.json, *.png; comparison: results/compare_controllers/comparison.md"
 
-# fast tier: everything but the slow, Dask, other-tool, wine and fuzz tests (<= 30 s)
-FAST := not slow and not dask and not interop and not wine and not fuzz
-check: fmus $(IMPORTERS)
+# fast tier: everything but the slow, Dask, other-tool, wine, qemu and fuzz tests (<= 30 s)
+FAST := not slow and not dask and not interop and not wine and not qemu and not fuzz
+# the binaries build on BUILD_JOBS processes first (52 cross-compiles: the FMI 2.0 and 3.0 binaries of every model)
+BUILD_JOBS ?= 2
+check: $(STAMP)
+	$(MAKE) -j$(BUILD_JOBS) fmus $(IMPORTERS)
 	$(PY) -m pytest -q -n 2 -m "$(FAST)" tests
 
 # scenarios: the [expect] claims of the shipped scenarios, one item per check (the pytest plugin, docs/ci-testing.md).
@@ -214,7 +279,8 @@ check: fmus $(IMPORTERS)
 HAVE_CLANG := $(shell command -v clang 2>/dev/null)
 PYTEST_WORKERS ?= 3
 PYTEST_ARGS ?=          # e.g. make test PYTEST_ARGS=--junitxml=results/junit.xml (CI annotations)
-test: fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
+test: $(STAMP)
+	$(MAKE) -j$(BUILD_JOBS) fmus $(FUZZERS) $(IMPORTERS) $(if $(HAVE_CLANG),$(LIBFUZZERS))
 	$(PY) -m pytest -q -rs -n $(PYTEST_WORKERS) --dist worksteal $(PYTEST_ARGS) tests scenarios
 
 ssp: $(BUILD)/ssp/GlueDosingClosedLoop.ssp

@@ -25,6 +25,7 @@ from ..errors import ScenarioError
 from ..files import write_atomic
 from ..fmu import Pool
 from ..scenario import Scenario, split_name
+from . import require_fmi2
 
 
 def _text(value: object) -> str:
@@ -68,6 +69,7 @@ def build(sc: Scenario, out: Path, name: str) -> tuple[Path, list[str]]:
     from fmu_manipulation_toolbox.container.errors import FMUContainerError
 
     from ..master import resolve
+    require_fmi2(sc, "container export")
     pool = Pool()
     try:
         w = resolve(sc, pool)                           # the checks of `run`
