@@ -305,8 +305,8 @@ class Pool:
 
     def close(self) -> None:
         """Terminate and free every instance, except those of an FMU that returned fmiFatal (no call allowed)."""
-        dead = {p for (p, _, _), i in self._instances.items() if i.fatal}
-        for (path, _, _), inst in self._instances.items():
+        dead = {p for (p, *_), i in self._instances.items() if i.fatal}
+        for (path, *_), inst in self._instances.items():
             if path in dead:
                 continue
             try:

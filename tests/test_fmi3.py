@@ -290,3 +290,22 @@ def test_exports_refuse_an_fmi3_fmu_in_one_line(tmp_path, command):
     assert p.returncode == 2 and not out.exists()
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "plant is an FMI 3.0 FMU" in lines[0] and "takes FMI 2.0 FMUs only" in lines[0], lines
+
+
+# ---- the harness with our FMI 3.0 FMUs (issue 18 with the master of issue 17) ------------------------------
+
+def test_the_harness_cosimulates_the_fmi3_plant_and_controller_as_the_fmi2_paper_step(tmp_path):
+    """paper_step (0.5 s of it) with both FMI 3.0 FMUs, stepped by the harness's typed loop, against the same
+    scenario with the FMI 2.0 FMUs in the native loop: the same result.csv, byte for byte."""
+    text = (ROOT / "scenarios" / "paper_step.toml").read_text().replace("stop_time = 10.0", "stop_time = 0.5")
+    fmi2 = text.replace('"../build/fmus/', f'"{ROOT}/build/fmus/')
+    fmi3 = text.replace('"../build/fmus/', f'"{ROOT}/build/fmus/fmi3/')
+    assert fmi2 != text and fmi3 != fmi2
+    for name, body in (("fmi2", fmi2), ("fmi3", fmi3)):
+        (tmp_path / f"{name}.toml").write_text(body.replace('name = "paper_step"', 'name = "step"'))
+        p = cli("run", str(tmp_path / f"{name}.toml"), "--out", str(tmp_path / name), "--quiet", "--no-plots")
+        assert p.returncode == 0, p.stderr
+    import json
+    engines = [json.loads((tmp_path / n / "metrics.json").read_text())["run"]["engine"] for n in ("fmi2", "fmi3")]
+    assert engines == ["native", "python"]
+    assert (tmp_path / "fmi3" / "result.csv").read_bytes() == (tmp_path / "fmi2" / "result.csv").read_bytes()

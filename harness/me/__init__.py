@@ -4,8 +4,6 @@ Co-Simulation instance (instance.py), through the hook of harness.fmu (Pool.inst
 ME instances run in the Python loop."""
 from __future__ import annotations
 
-from typing import Any
-
 from ..errors import ScenarioError
 from .slave import MeSlave
 from .solvers import METHODS
