@@ -125,7 +125,7 @@ def test_closed_loop_as_one_container_fmu_equals_the_harness_run(tmp_path, pool,
     names = [v.name for v in read_model_description(str(fmu)).modelVariables]
     assert len(names) == len(set(names))
     recorded = [q for q in master.resolve(sc, pool).record if q not in left_out]
-    assert left_out == (["controller.yd"] if toml == "paper_step" else [])      # an input is no output
+    assert left_out == ["controller.yd"]                       # a recorded input is no output of any FMU
     r = simulate_fmu(str(fmu), stop_time=1.0, step_size=sc.step, output_interval=sc.step, output=recorded)
     h = master.run(sc, pool)
     k = np.round(r["time"] / sc.step).astype(int)

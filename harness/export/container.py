@@ -42,6 +42,21 @@ def platforms(fmu: Path) -> set[str]:
                 and not n.endswith("/")}
 
 
+def keep_platforms(fmu: Path, carried: set[str]) -> None:
+    """Drop the container's own binaries/<platform>/ where a component has no binary of that platform (the
+    toolbox keeps darwin64 for a component that has only aarch64-darwin, whose binary it would not find)."""
+    data = fmu.read_bytes()
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        drop = [i for i in z.infolist() if i.filename.startswith("binaries/") and i.filename.count("/") >= 2
+                and i.filename.split("/")[1] not in carried]
+        if not drop:
+            return
+        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as out:
+            for item in z.infolist():
+                if item not in drop:
+                    out.writestr(item, z.read(item))
+
+
 def fix_initial_unknowns(fmu: Path) -> None:
     """Rewrite the container's modelDescription.xml without the InitialUnknowns of outputs that have
     initial="exact" (FMI 2.0 lists only calculated ones there; fmu-manipulation-toolbox 2.0 lists every
@@ -110,9 +125,12 @@ def build(sc: Scenario, out: Path, name: str) -> tuple[Path, list[str]]:
                 c.add_output(inst, var, q)
         out.parent.mkdir(parents=True, exist_ok=True)
 
+        carried = set.intersection(*(platforms(spec.path) for spec in sc.fmus.values()))
+
         def write(tmp: Path) -> None:
             c.make_fmu(tmp.resolve(), sc.step, sequential=sc.coupling == "gauss-seidel")
             fix_initial_unknowns(tmp)
+            keep_platforms(tmp, carried)
         write_atomic(out, write)
     except FMUContainerError as e:
         raise ScenarioError(f"{sc.name}: the container refuses the scenario: {e.reason}") from None

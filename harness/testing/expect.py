@@ -131,8 +131,9 @@ def _signal_checks(sc: Scenario, s: dict, where: str) -> list[Check]:
     if "min" not in s and "max" not in s:
         raise ScenarioError(f"{where}: give 'min' and/or 'max' over a window, or 'at', 'value' and 'tol'")
     t0, t1 = float(s.get("from", sc.start_time)), float(s.get("to", sc.stop_time))
-    if t1 < t0:
+    if t1 < t0 and "to" in s:
         raise ScenarioError(f"{where}: the window ends (to = {t1:g}) before it starts (from = {t0:g})")
+    t1 = max(t0, t1)      # a run stopped before the window (--set experiment.stop_time): the check fails, no error
     window = f"[{_g(t0)}:{_g(t1)}]"
     return [Check(sc.name, f"{var}.{side}{window}", "signal", {"variable": var, "from": t0, "to": t1, side: s[side]})
             for side in ("min", "max") if side in s]
