@@ -74,8 +74,8 @@ $(BUILD)/harness/libcosimloop.so: harness/native/cosim_loop.c $(STAMP)
 
 # ---- Platform binaries ----------------------------------------------------------------------------------
 # Every FMU carries one binary per platform, all cross-compiled from the same sources by the pinned zig C
-# compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3 (and llvm-lipo, Debian
-# `llvm`, to merge the universal macOS library). Both Linux architectures link against glibc 2.17 symbols
+# compiler from PyPI (ziglang in constraints.txt): no toolchain beyond gcc/make/python3. The universal macOS
+# library is merged by llvm-lipo (Debian `llvm`) where installed, else by fmu-src/universal.py (the same bytes). Both Linux architectures link against glibc 2.17 symbols
 # (load on RHEL 7/8 and newer). -ffp-contract=off: no fused multiply-add, so aarch64 computes what x86_64 does.
 # A binary is built for a (standard, target) pair; the platform folders name them:
 #   FMI 2.0 (PLATFORMS):  linux64 win64 win32 darwin64 (universal: x86_64 + arm64) aarch64-linux aarch64-darwin
@@ -124,9 +124,8 @@ $(foreach f,linux64 win64 win32 darwin64-x86_64 aarch64-linux aarch64-darwin,
 $(eval $(call ZIG_RULE,$(1),$(call platform_binary,$(1),$(f)),$(TUPLE_$(f)),$(LAYER_C))))
 $(foreach t,$(ALL_PLATFORMS3),$(eval $(call ZIG_RULE,$(1),$(call platform3_binary,$(1),$(t)),$(t),$(LAYER3_C))))
 $(call platform_binary,$(1),darwin64): $(call platform_binary,$(1),darwin64-x86_64) $(call platform_binary,$(1),aarch64-darwin)
-	@test -n "$(LIPO)" || { echo "make: llvm-lipo is missing (apt-get install -y llvm)"; exit 1; }
 	@mkdir -p $$(@D)
-	$(LIPO) -create -output $$@ $$^
+	$(if $(LIPO),$(LIPO) -create -output $$@ $$^,$(PY) fmu-src/universal.py $$@ $$^)
 endef
 $(foreach m,$(MODELS),$(eval $(call PLATFORM_RULES,$(m))))
 

@@ -341,3 +341,26 @@ def test_container_declares_only_platforms_all_its_parts_carry(tmp_path, strip):
     assert len(comps) == 2
     for folder, carried in comps.items():
         assert own <= carried, folder
+
+
+# ---- the universal macOS library without llvm (fmu-src/universal.py) --------------------------------------
+
+LLVM_LIPO = next((t for t in ["llvm-lipo"] + [f"llvm-lipo-{v}" for v in range(19, 13, -1)] if shutil.which(t)), None)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_python_merge_of_the_darwin_slices_equals_llvm_lipo_byte_for_byte(model, tmp_path):
+    """fmu-src/universal.py (what make uses where llvm-lipo is missing) writes llvm-lipo's file exactly."""
+    if LLVM_LIPO is None:
+        pytest.skip("llvm-lipo is not installed (apt-get install -y llvm): nothing to compare the merge with")
+    sys.path.insert(0, str(ROOT / "fmu-src"))
+    try:
+        import universal
+    finally:
+        sys.path.pop(0)
+    thin = [ROOT / "build" / model / folder / f"{model}.dylib" for folder in ("darwin64-x86_64", "aarch64-darwin")]
+    ref = tmp_path / "lipo.dylib"
+    subprocess.run([LLVM_LIPO, "-create", "-output", str(ref), *map(str, thin)], check=True)
+    assert universal.merge([p.read_bytes() for p in thin], [str(p) for p in thin]) == ref.read_bytes()
+    with pytest.raises(SystemExit, match="not a thin 64-bit Mach-O"):
+        universal.merge([thin[0].read_bytes(), b"\x7fELF" + bytes(60)], ["x86_64", "elf"])
