@@ -493,8 +493,8 @@ def _parser() -> _Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 for bad input or a failed run, 130 after Ctrl-C; test: 1 when a
-    check fails)."""
+    """Entry point; returns the exit status (2 for bad input or a failed run, 3 when an FMU crashed or hung,
+    130 after Ctrl-C; test: 1 when a check fails)."""
     try:
         a = _parser().parse_args(argv)
         status = a.fn(a) or 0

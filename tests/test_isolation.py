@@ -195,3 +195,20 @@ def test_isolated_fmus_we_did_not_write_give_the_in_process_result(pyfmus, tmp_p
     stopped = json.loads((tmp_path / "isolated" / "metrics.json").read_text())["stopped"]
     assert stopped == json.loads((tmp_path / "here" / "metrics.json").read_text())["stopped"]
     assert stopped.startswith("stopped by stair at t = ")
+
+
+def test_harness_test_reports_a_crashing_fmu_as_a_failed_status_check(faulty_fmu, tmp_path):
+    """A user's CI job: `harness test` on an FMU that segfaults fails its status check with the culprit named
+    (exit 1), and the healthy scenario beside it still passes."""
+    expect = ('[expect]\nstatus = ["finished"]\n[[expect.signals]]\nvariable = "lag.y"\nat = 1.0\n'
+              'value = 0.8647\ntol = 1e-3\n')
+    bad = write(tmp_path, scenario(faulty_fmu, 5000.0, 1).replace('"faulty"', '"bad"') + expect, "bad.toml")
+    good = write(tmp_path, scenario(faulty_fmu, 1.0, 1).replace('"faulty"', '"good"') + expect,   # y(1) = 1 - e^-2
+                 "good.toml")
+    p = cli("test", str(bad), str(good), "--junit", str(tmp_path / "j.xml"), cwd=tmp_path)
+    assert p.returncode == 1, p.stderr
+    lines = p.stdout.splitlines()
+    fail = [x for x in lines if x.startswith("FAIL")]
+    assert any("status" in x and "crashed with SIGSEGV in fmi2DoStep at t = 0.49 s" in x for x in fail), lines
+    assert any(x.startswith("PASS") and "lag.y" in x for x in lines), lines
+    assert "Traceback" not in p.stderr

@@ -91,6 +91,9 @@ def _receive(fd: int, deadline: float | None = None) -> tuple[bool, Any]:
 
 def _error(kind: str, message: str) -> HarnessError:
     """The child's error again in the parent (by kind: one-line harness errors keep their class)."""
+    if kind in ("diverged", "timeout"):
+        from ..master import Diverged, Timeout
+        return Diverged(message, -1) if kind == "diverged" else Timeout(message)
     return {"scenario": ScenarioError, "run": RunError}.get(kind, HarnessError)(message)
 
 
@@ -228,8 +231,8 @@ def _serve(rfd: int, wfd: int) -> None:
             reply = ("interrupted", "")
         except ScenarioError as e:
             reply = ("scenario", str(e))
-        except RunError as e:
-            reply = ("run", str(e))
+        except RunError as e:                   # master.Diverged and master.Timeout keep their kind
+            reply = ({"Diverged": "diverged", "Timeout": "timeout"}.get(type(e).__name__, "run"), str(e))
         except HarnessError as e:
             reply = ("harness", str(e))
         except Exception as e:             # noqa: BLE001 - reported in one line by the parent

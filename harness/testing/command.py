@@ -38,14 +38,14 @@ def run_tests(files: list[str], overrides: list[str], engine: str = "auto", quie
     [expect.reference] file is first rewritten from its run."""
     from contextlib import nullcontext
     from ..files import staged_dir
-    from ..fmu import Pool
+    from ..isolation.runner import Runner
     from . import junit as junit_xml
     from .runner import collect, execute, run_checks, write_reference
     tests = collect(files, overrides)                      # every file validated before anything runs
     outcomes: list[Outcome] = []
     seconds: dict[str, float] = {}
     measured: dict[str, dict] = {}
-    pool = Pool()
+    pool = Runner()                                        # each run in a child process (harness.isolation)
     try:
         with (staged_dir(Path(out), force=force) if out else nullcontext()) as folder:
             for test in tests:

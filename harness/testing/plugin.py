@@ -87,10 +87,10 @@ class RunNode(pytest.Collector):
         cache = self.config.stash[_RUNS]
         key = self.nodeid
         if key not in cache:
-            from ..fmu import Pool
+            from ..isolation.runner import Runner
             from .runner import execute
-            if _POOL not in self.config.stash:
-                self.config.stash[_POOL] = Pool()
+            if _POOL not in self.config.stash:        # the runs in a child process: a crash fails its checks
+                self.config.stash[_POOL] = Runner()
             try:
                 cache[key] = execute(self.test.scenario, self.config.stash[_POOL],
                                      self.config.getoption("harness_engine"))[0]

@@ -58,7 +58,9 @@ def with_recording(sc: Scenario) -> Scenario:
 
 
 def execute(sc: Scenario, pool, engine: str = "auto", progress: bool = False):
-    """Run one scenario for its checks: (RunOutcome, RunResult or None when the run stopped).
+    """Run one scenario for its checks: (RunOutcome, RunResult or None when the run stopped). `pool`: a Pool
+    (the run here) or a harness.isolation Runner (the run in its child: an FMU that crashes or hangs makes
+    the run 'stopped', naming the call, instead of ending the test process).
 
     A run that diverges is 'diverged' (with on_divergence = "record" its recording up to there is measured);
     one that an FMU ended early (fmi2Terminated, terminateSimulation: measured up to there), an FMU error, a
@@ -66,8 +68,12 @@ def execute(sc: Scenario, pool, engine: str = "auto", progress: bool = False):
     from ..errors import RunError
     from ..master import Diverged, run
     from ..results.outputs import compute_metrics, metric_units_of
+    from ..isolation.runner import Runner
     try:
-        r = run(with_recording(sc), pool, engine=engine, progress=progress)
+        if isinstance(pool, Runner):
+            r = pool.call("harness.isolation.jobs:run_scenario", with_recording(sc), engine, progress, None)[0]
+        else:
+            r = run(with_recording(sc), pool, engine=engine, progress=progress)
     except Diverged as e:
         return RunOutcome("diverged", str(e)), None
     except RunError as e:
