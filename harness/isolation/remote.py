@@ -19,7 +19,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
 
 from ..fmu import Instance
 from . import record
-from .runner import Crashed, Hung, Runner
+from .runner import Crashed, Runner
 
 # ---- the server side (runs in the child) ------------------------------------------------------------------
 
@@ -108,9 +108,6 @@ class RemoteSlave:
             at = "" if fmi.endswith(("Instantiate", "FreeInstance")) else f" at t = {self._time:.6g} s"
             raise Crashed(f"{self._who} crashed with {e.signal} in {fmi}{at}", e.signal,
                           f"{self._who} in {fmi}{at}") from None
-        except Hung as e:                               # not raised without a timeout; kept for completeness
-            self._closed = True
-            raise e from None
 
     def _invoke(self, method: str, *args: Any) -> Any:
         if self._closed:

@@ -104,7 +104,6 @@ class Runner:
         self.env = env
         self.proc: subprocess.Popen | None = None
         self.shared: record.Shared | None = None
-        self.jobs = 0                      # jobs done by the current child
         self.tmp: str | None = None
 
     def _start(self) -> None:
@@ -122,7 +121,6 @@ class Runner:
         os.close(to_child_r)
         os.close(from_child_w)
         self.to_child, self.from_child = to_child_w, from_child_r
-        self.jobs = 0
         try:                              # imports done: a job's time limit starts with the job
             ok, _ = _receive(self.from_child, time.monotonic() + START_TIMEOUT)
         except TimeoutError:
@@ -156,7 +154,6 @@ class Runner:
             self._close()
             self._remove_tmp()
             raise Crashed(crash_message(signal, where), signal, where)
-        self.jobs += 1
         status, value = reply
         if status == "ok":
             return value
