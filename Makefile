@@ -197,7 +197,7 @@ $(BUILD)/fuzz$(2)/$(1): tests/fuzz/fmi_fuzz.c $(3) $(LAYER_H) $$(SRC_$(1)) $$(HD
 	$(FUZZ_CC) -std=c99 -O1 -g -Wall -Wextra -Werror $(SANITIZE) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
 	  -o $$@ tests/fuzz/fmi_fuzz.c $(3) $$(SRC_$(1)) -lm
 # coverage-guided libFuzzer harness (clang only)
-$(BUILD)/libfuzzer$(2)/$(1): tests/fuzz/fmi_libfuzzer.c $(3) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
+$(BUILD)/libfuzzer$(2)/$(1): tests/fuzz/fmi_libfuzzer.c tests/fuzz/coverage_ignore.txt $(3) $(LAYER_H) $$(SRC_$(1)) $$(HDR_$(1)) $(STAMP)
 	@mkdir -p $$(@D)
 	clang -std=c99 -O1 -g -Wall -Wextra -Werror $(LIBFUZZER_FLAGS) -I$$(FMI_INC) -Ifmu-src/fmi $$(INC_$(1)) \
 	  -o $$@ tests/fuzz/fmi_libfuzzer.c $(3) $$(SRC_$(1)) -lm
@@ -209,6 +209,7 @@ $(BUILD)/memcheck/$(1): tests/fuzz/fmi_fuzz.c $(LAYER_C) $(LAYER_H) $$(SRC_$(1))
 	  -o $$@ tests/fuzz/fmi_fuzz.c $(LAYER_C) $$(SRC_$(1)) -lm
 endef
 LIBFUZZER_FLAGS := -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+  -fsanitize-coverage-ignorelist=tests/fuzz/coverage_ignore.txt \
   -fno-omit-frame-pointer
 $(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m),,$(LAYER_C))))
 $(foreach m,$(MODELS),$(eval $(call FUZZ_RULES,$(m),3,tests/fuzz/fmi2_on_fmi3.c $(LAYER3_C))))
@@ -219,17 +220,24 @@ FUZZ_SEEDS ?= 1 2 3
 FUZZ_CALLS ?= 200000
 FUZZ_TIME ?= 300
 
-# libFuzzer FUZZ_TIME seconds per model and front (FMI 2.0, then FMI 3.0; new inputs go to build/fuzz-corpus,
-# the seeds stay untouched; a crash is written to build/fuzz-artifacts), then the seeded property fuzzer
-fuzz: fuzz-needs-clang $(LIBFUZZERS) $(FUZZERS)
-	@mkdir -p $(BUILD)/fuzz-artifacts
-	@for f in libfuzzer libfuzzer3; do for m in $(MODELS); do mkdir -p $(BUILD)/fuzz-corpus/$$m; \
-	  echo "== $$f $$m, $(FUZZ_TIME) s"; \
-	  $(BUILD)/$$f/$$m -max_total_time=$(FUZZ_TIME) -max_len=2048 -print_final_stats=1 \
-	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$f-$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m tests/fuzz/regressions \
-	    > $(BUILD)/fuzz-artifacts/$$f-$$m.log 2>&1; rc=$$?; \
-	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" \
-	    $(BUILD)/fuzz-artifacts/$$f-$$m.log; test $$rc -eq 0 || exit 1; done; done
+# libFuzzer per model and front: FUZZ_TIME seconds, or FUZZ_RUNS executions when set (then no time limit).
+# Each (front, model) pair is its own target, so `make -j2 fuzz` fuzzes two at a time; FUZZ_FRONTS and
+# FUZZ_MODELS narrow the set. New inputs go to build/fuzz-corpus/<model> (shared by both fronts), the seeds
+# stay untouched, a crash is written to build/fuzz-artifacts with the log; then the seeded property fuzzer.
+FUZZ_FRONTS ?= libfuzzer libfuzzer3
+FUZZ_MODELS ?= $(MODELS)
+FUZZ_RUNS ?=
+FUZZ_LIMIT = $(if $(FUZZ_RUNS),-runs=$(FUZZ_RUNS),-max_total_time=$(FUZZ_TIME))
+FUZZ_PAIRS := $(foreach f,$(FUZZ_FRONTS),$(foreach m,$(FUZZ_MODELS),fuzz-run-$(f)-$(m)))
+fuzz-run-%: fuzz-needs-clang $(LIBFUZZERS)
+	@f=$(word 1,$(subst -, ,$*)); m=$(word 2,$(subst -, ,$*)); log=$(BUILD)/fuzz-artifacts/$$f-$$m.log; \
+	  mkdir -p $(BUILD)/fuzz-artifacts $(BUILD)/fuzz-corpus/$$m; echo "== $$f $$m, $(FUZZ_LIMIT)"; \
+	  $(BUILD)/$$f/$$m $(FUZZ_LIMIT) -max_len=2048 -print_final_stats=1 \
+	    -artifact_prefix=$(BUILD)/fuzz-artifacts/$$f-$$m- $(BUILD)/fuzz-corpus/$$m tests/fuzz/corpus/$$m \
+	    tests/fuzz/regressions > $$log 2>&1; rc=$$?; \
+	  grep -E "INITED|DONE|stat::number_of_executed|stat::peak|PROPERTY|ERROR|SUMMARY|runtime error" $$log \
+	    | sed "s/^/$$f $$m: /"; test $$rc -eq 0
+fuzz: $(FUZZ_PAIRS) $(FUZZERS)
 	@for f in fuzz fuzz3; do for m in $(MODELS); do for s in $(FUZZ_SEEDS); do \
 	  $(BUILD)/$$f/$$m $$s $(FUZZ_CALLS) || exit 1; done; done; done
 

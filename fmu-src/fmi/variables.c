@@ -35,6 +35,20 @@ static unsigned long long fnv(unsigned long long h, const char *s)
     return h * 1099511628211ULL;
 }
 
+/* `x` in decimal followed by `sep` at p; returns the end. (What snprintf "%d" writes: the GUID is
+ * computed at every instantiation and FMU state, so it stays free of the stdio machinery.) */
+static char *put_int(char *p, int x, char sep)
+{
+    char digits[12];
+    int n = 0;
+    unsigned u = x < 0 ? 0u - (unsigned)x : (unsigned)x;
+    do { digits[n++] = (char)('0' + u % 10u); u /= 10u; } while (u);
+    if (x < 0) *p++ = '-';
+    while (n) *p++ = digits[--n];
+    *p = sep;
+    return sep ? p + 1 : p;
+}
+
 void fmu_guid(char out[FMU_GUID_LEN])
 {
     unsigned long long a = 14695981039346656037ULL, b = 0x9e3779b97f4a7c15ULL;
@@ -42,8 +56,11 @@ void fmu_guid(char out[FMU_GUID_LEN])
     a = fnv(a, MODEL_IDENTIFIER); b = fnv(b, MODEL_IDENTIFIER);
     for (int i = 0; i < FMU_NVARS; i++) {
         const FmuVariable *v = &fmu_variables[i];
-        snprintf(buf, sizeof buf, "%d/%d/%d/%d/%d", i, (int)v->type, (int)v->causality,
-                 (int)v->variability, v->derivative_of);
+        char *p = put_int(buf, i, '/');                         /* "%d/%d/%d/%d/%d" */
+        p = put_int(p, (int)v->type, '/');
+        p = put_int(p, (int)v->causality, '/');
+        p = put_int(p, (int)v->variability, '/');
+        put_int(p, v->derivative_of, '\0');
         a = fnv(fnv(a, v->name), buf);
         b = fnv(fnv(b, buf), v->name);
     }

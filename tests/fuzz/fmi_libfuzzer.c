@@ -248,6 +248,8 @@ static void get_values(Slot *s, Input *in)
 }
 
 static const double step_sizes[] = { 1e-4, 1e-3, 0.01, 0.1, 1.0, 10.0 };
+#define SUBSTEP_BUDGET 100.0
+static double substeps_left;                                     /* of the current input */
 
 static void do_step(Slot *s, Input *in)
 {
@@ -255,11 +257,18 @@ static void do_step(Slot *s, Input *in)
     double h = k < 200 ? step_sizes[k % 6] : real_value(in, NULL);
     double tc = (u8(in) & 0xF) ? s->time : real_value(in, NULL);
     int bad = !isfinite(h) || h <= 0.0 || !isfinite(tc);
-    /* a step of 2e4..1e7 sub-steps is legal but takes seconds under the sanitizers: leave the worst
-     * case to tests/fuzz/worst_step.py and spend the time on more calls (beyond 1e7 it is refused) */
+    /* Integration is the cheap part of the state space but the dear part of an execution: a legal step
+     * of many solver sub-steps costs milliseconds under the sanitizers. So one input may integrate at
+     * most SUBSTEP_BUDGET sub-steps in all; a legal step beyond what is left is skipped (beyond 1e7
+     * sub-steps the layer refuses it, which is cheap and stays in). The worst-case step is timed by
+     * tests/fuzz/worst_step.py instead. */
     fmi2ValueReference vr = VR_solver_step;
     double hmax;
-    if (!bad && fmi2GetReal(s->c, &vr, 1, &hmax) == fmi2OK && h / hmax > 2e4 && h / hmax <= 1e7) return;
+    if (!bad && fmi2GetReal(s->c, &vr, 1, &hmax) == fmi2OK && h / hmax <= 1e7) {
+        double substeps = ceil(h / hmax);
+        if (substeps > substeps_left) return;
+        substeps_left -= substeps;
+    }
     if (CHECK(s, fmi2DoStep(s->c, tc, h, fmi2True), bad, 1) == fmi2OK) s->time = tc + h;
 }
 
@@ -415,6 +424,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     Input in = { data, size };
     Slot slots[SLOTS];
+    substeps_left = SUBSTEP_BUDGET;
     memset(slots, 0, sizeof slots);
     for (int calls = 0; in.n > 0 && calls < 2000; calls++) {
         unsigned op = u8(&in);
