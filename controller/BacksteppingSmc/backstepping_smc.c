@@ -59,4 +59,5 @@ void model_outputs(FmuInstance *c, const double *x)
     V(x3bar) = l.x3bar;
     V(yd_f) = l.ref.r;
     V(u_ref) = l.ref.u;
+    predictor_outputs(c);
 }

@@ -15,6 +15,7 @@
 #define HAS_REFERENCE_DERIVATIVES 1
 #define HAS_TRAJECTORY 1
 #define MODEL_HAS_EXTRA_STATE 1    /* the predictor's input and model history (predictor.c) */
+#define MODEL_HAS_SAMPLE 1         /* times the first response (delay_estimator.c) */
 #define MODEL_HAS_STEP_DONE 1      /* records that history */
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
@@ -26,6 +27,7 @@
     OUT(x3bar, "L/min/s2", "Second virtual control x3bar = -z1 - c2 z2 + x2bar'", NULL) \
     P(c1, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c1") \
     P(c2, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c2") \
-    P(c3, 10.0, 1e-9, 1e12, "1/s", "Sliding-surface gain c3")
+    P(c3, 10.0, 1e-9, 1e12, "1/s", "Sliding-surface gain c3") \
+    DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
 
 #endif

@@ -14,6 +14,7 @@
 #define HAS_REFERENCE_DERIVATIVES 1
 #define HAS_TRAJECTORY 1
 #define MODEL_HAS_EXTRA_STATE 1    /* the predictor's input and model history (predictor.c) */
+#define MODEL_HAS_SAMPLE 1         /* times the first response (delay_estimator.c) */
 #define MODEL_HAS_STEP_DONE 1      /* records that history */
 
 #define MODEL_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
@@ -32,6 +33,7 @@
     P(c3, 10.0, 1e-9, 1e12, "1/s", "Surface gain c3 (eq. 35)") \
     P(tau2, 0.001, 1e-9, 1e6, "s", "Time constant tau2 of the first filter (eq. 26)") \
     P(tau3, 0.001, 1e-9, 1e6, "s", "Time constant tau3 of the second filter (eq. 31)") \
-    BP(filter_init_consistent, 0, "Start the filters at x2d = x2bar(0), x3d = x3bar(0) instead of the start values")
+    BP(filter_init_consistent, 0, "Start the filters at x2d = x2bar(0), x3d = x3bar(0) instead of the start values") \
+    DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
 
 #endif

@@ -65,4 +65,5 @@ void model_outputs(FmuInstance *c, const double *x)
     V(z3) = l.z3;
     V(yd_f) = l.ref.r;
     V(u_ref) = l.ref.u;
+    predictor_outputs(c);
 }

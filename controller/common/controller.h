@@ -51,6 +51,9 @@ void predictor_estimates(const FmuInstance *c, double t, const double *x, double
  * dx[XI_xc1..3] of the correction filter (pred_tf > 0) */
 void predictor_derivatives(const FmuInstance *c, double t, const double *x, double u, double d_hat, double *dx);
 
+/* the output L_hat: the dead time the predictor uses */
+void predictor_outputs(FmuInstance *c);
+
 /* dx of the observer (eq. 18, fed the applied u, delayed with the predictor) and of the predictor's
  * model and correction states, for a law whose output is u_law and disturbance estimate d_hat */
 void observer_derivatives(const FmuInstance *c, double t, const double *x, double u_law, double d_hat, double *dx);

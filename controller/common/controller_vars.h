@@ -99,6 +99,19 @@
     DER(xc2, "L/min/s2", "Correction filter derivative 2", NULL) \
     DER(xc3, "L/min/s3", "Correction filter derivative 3", NULL)
 
+/* online dead-time estimate of the predictor (delay_estimator.c); appended after each controller's own
+ * variables so that the value references of the others stay as they were */
+#define DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    BP(delay_estimation, 0, "Predictor: estimate the dead time online from the first response of the measured " \
+       "flow to each move of the model (dead_time is the start value); Co-Simulation only") \
+    P(L_min, 0.5, 0.0, 1e3, "s", "Lowest dead time the estimate may take (with delay_estimation)") \
+    P(L_max, 10.0, 0.0, 1e3, "s", "Highest dead time the estimate may take (with delay_estimation)") \
+    P(delay_threshold, 0.1, 1e-12, 1e12, "L/min", "Response level that counts as a move: of the high-passed model " \
+      "flow and measured flow (well above the sensor noise; with delay_estimation)") \
+    P(delay_hp, 1.0, 1e-6, 1e6, "s", "Time constant of the high-pass both flows go through before the level test") \
+    P(delay_rest, 1.0, 0.0, 1e6, "s", "Time the model must stay below half the level before the next move is timed") \
+    OUT(L_hat, "s", "Dead time the predictor uses: the estimate with delay_estimation, else dead_time", NULL)
+
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     REFERENCE_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

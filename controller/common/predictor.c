@@ -20,19 +20,44 @@
 #include <string.h>
 #include "controller.h"
 #include "delay.h"
+#include "delay_estimator.h"
 
 enum { NLINES = 4 };                        /* u, xm1, xm2, xm3 */
-typedef struct { DelayLine line[NLINES]; } PredictorExtra;
+typedef struct { DelayLine line[NLINES]; DelayEstimator est; } PredictorExtra;
 
 static DelayLine *line(FmuInstance *c, int i) { return &((PredictorExtra *)c->extra)->line[i]; }
 static const DelayLine *cline(const FmuInstance *c, int i) { return &((const PredictorExtra *)c->extra)->line[i]; }
+static DelayEstimator *est(FmuInstance *c) { return &((PredictorExtra *)c->extra)->est; }
+static const DelayEstimator *cest(const FmuInstance *c) { return &((const PredictorExtra *)c->extra)->est; }
 
 bool predictor_on(const FmuInstance *c) { return V(predictor) != 0.0 && V(dead_time) > 0.0; }
+
+/* the dead time L the predictor uses: the online estimate (delay_estimator.c) or dead_time */
+static double delay_used(const FmuInstance *c) { return estimator_on(c) ? cest(c)->L_hat : V(dead_time); }
+
+/* how far back the histories reach: beyond every delay the predictor may use */
+static double span_of(const FmuInstance *c)
+{
+    return (estimator_on(c) ? fmax(V(dead_time), V(L_max)) : V(dead_time)) + 2.0 * V(solver_step);
+}
+
+static bool holding(const FmuInstance *c) { return predictor_on(c) && estimator_holds(cest(c)); }
 
 fmi2Status predictor_check(FmuInstance *c)
 {
     if (V(predictor) != 0.0 && c->type == fmi2ModelExchange)
         return fmu_error(c, "predictor: the dead-time compensation is available in Co-Simulation only");
+    return estimator_check(c);
+}
+
+void predictor_outputs(FmuInstance *c) { V(L_hat) = delay_used(c); }
+
+static double model_history(const FmuInstance *c, int i, double t) { return delay_value(cline(c, i + 1), t); }
+
+/* communication point: the dead-time estimate takes its sample */
+fmi2Status model_sample(FmuInstance *c)
+{
+    if (predictor_on(c) && estimator_on(c)) estimator_sample(c, est(c), model_history);
     return fmi2OK;
 }
 
@@ -44,7 +69,7 @@ typedef char predictor_states_are_consecutive[(XI_xm2 == XI_xm1 + 1 && XI_xm3 ==
 fmi2Status model_step_done(FmuInstance *c)
 {
     if (!predictor_on(c)) return fmi2OK;
-    const double t = c->d.time, span = V(dead_time) + 2.0 * V(solver_step);
+    const double t = c->d.time, span = span_of(c);
     DelayLine *u = line(c, 0);
     /* u is held over each communication step: mark the jump just after the last sample, so the
      * interpolated history is the piecewise-constant input the plant received */
@@ -65,8 +90,9 @@ fmi2Status model_step_done(FmuInstance *c)
 void predictor_initialize(FmuInstance *c)
 {
     for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
+    estimator_reset(est(c), fmin(fmax(V(dead_time), 0.0), 1e3));
     if (!predictor_on(c)) return;
-    const double t = c->d.time, span = V(dead_time) + 2.0 * V(solver_step);
+    const double t = c->d.time, span = span_of(c);
     V(xm1) = V(xhat1);
     V(xm2) = V(xhat2);
     V(xm3) = V(xhat3);
@@ -77,14 +103,15 @@ void predictor_initialize(FmuInstance *c)
 
 double predictor_observer_input(const FmuInstance *c, double t, double u_now)
 {
-    return predictor_on(c) ? delay_value(cline(c, 0), t - V(dead_time)) : u_now;
+    return predictor_on(c) ? delay_value(cline(c, 0), t - delay_used(c)) : u_now;
 }
 
-/* the correction xhat - xm(t - L) of the prediction (unfiltered) */
+/* the correction xhat - xm(t - L) of the prediction (unfiltered; held while a move is in transit) */
 static void correction(const FmuInstance *c, double t, const double *xs, double *corr)
 {
-    const double past = t - V(dead_time);
-    for (int i = 0; i < 3; i++) corr[i] = xs[i] - delay_value(cline(c, i + 1), past);
+    const double past = t - delay_used(c);
+    const bool held = holding(c);
+    for (int i = 0; i < 3; i++) corr[i] = held ? cest(c)->corr[i] : xs[i] - delay_value(cline(c, i + 1), past);
 }
 
 void predictor_estimates(const FmuInstance *c, double t, const double *x, double *xs)
@@ -103,7 +130,7 @@ void predictor_derivatives(const FmuInstance *c, double t, const double *x, doub
     dx[XI_xm1] = x[XI_xm2];
     dx[XI_xm2] = x[XI_xm3];
     dx[XI_xm3] = hgo_f(c, &x[XI_xm1]) + V(g) * (u + d_hat);
-    if (V(pred_tf) > 0.0) {
+    if (V(pred_tf) > 0.0 && !holding(c)) {
         double xs[4], corr[3];
         hgo_estimates(c, &x[XI_xhat1], xs);
         correction(c, t, xs, corr);
@@ -118,12 +145,14 @@ fmi2Status model_extra_create(FmuInstance *c)
     c->extra = e;
     if (!e) return fmi2Error;
     for (int i = 0; i < NLINES; i++) delay_init(&e->line[i], c->cb.allocateMemory, c->cb.freeMemory);
+    estimator_reset(&e->est, 0.0);
     return fmi2OK;
 }
 
 void model_extra_reset(FmuInstance *c)
 {
     for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
+    estimator_reset(est(c), 0.0);
 }
 
 void model_extra_free(FmuInstance *c)
@@ -134,10 +163,10 @@ void model_extra_free(FmuInstance *c)
     c->extra = NULL;
 }
 
-/* layout: NLINES x (uint64 byte count, delay_write bytes) */
+/* layout: NLINES x (uint64 byte count, delay_write bytes), then the estimator's doubles */
 size_t model_extra_size(const FmuInstance *c)
 {
-    size_t n = 0;
+    size_t n = sizeof(DelayEstimator);
     for (int i = 0; i < NLINES; i++) n += sizeof(uint64_t) + delay_bytes(cline(c, i));
     return n;
 }
@@ -150,10 +179,12 @@ void model_extra_write(const FmuInstance *c, char *buf)
         delay_write(cline(c, i), buf + sizeof n);
         buf += sizeof n + n;
     }
+    memcpy(buf, cest(c), sizeof(DelayEstimator));
 }
 
-/* all four histories are decoded into fresh lines first; the instance's lines are replaced only if
- * every one is well formed (delay_read's checks) and none reaches past the state's time */
+/* all four histories and the estimator are decoded first; the instance's are replaced only if every
+ * history is well formed (delay_read's checks), none reaches past the state's time, and the estimator
+ * is valid (estimator_valid) */
 fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
 {
     DelayLine probe[NLINES];
@@ -172,7 +203,12 @@ fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
             what = "reaching past the state's time";
         at += (size_t)n;
     }
-    if (!what && at != size) what = "of the wrong size";
+    DelayEstimator e;
+    if (!what && size - at != sizeof e) what = "of the wrong size";
+    if (!what) {
+        memcpy(&e, buf + at, sizeof e);
+        if (!estimator_valid(&e, c->d.mode != FMU_ERROR ? c->d.time : INFINITY)) what = "with an invalid estimator";
+    }
     if (what) {
         for (int i = 0; i < NLINES; i++) delay_free(&probe[i]);
         return fmu_error(c, "FMU state: predictor history %s", what);
@@ -181,6 +217,7 @@ fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
         delay_free(line(c, i));
         *line(c, i) = probe[i];
     }
+    *est(c) = e;
     return fmi2OK;
 }
 
@@ -188,5 +225,7 @@ void observer_derivatives(const FmuInstance *c, double t, const double *x, doubl
 {
     const double u = hgo_input(c, u_law);
     hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
+    if (holding(c))                       /* nothing to learn while the response is in transit */
+        for (int i = 0; i < 4; i++) dx[XI_xhat1 + i] = 0.0;
     predictor_derivatives(c, t, x, u, d_hat, dx);
 }

@@ -95,6 +95,12 @@ void model_outputs(FmuInstance *c, const double *x);
  * integration step (CS sub-step, ME completed step); returns FMU_STATUS_ERROR
  * (after fmu_error) if the model cannot go on. */
 FmuStatus model_step_done(FmuInstance *c);
+/* Optional (a config.h defining MODEL_HAS_SAMPLE): Co-Simulation communication point, called at the
+ * start of every doStep with the inputs the importer set for tc = c->d.time (the sample a sampled-data
+ * controller acts on); may change states and extra state, but not the outputs at tc (the importer has read
+ * them already; they are not evaluated again before the step). Called again for a repeated doStep from the
+ * same time (after a failed step or a restored FMU state), so it must act once per sample time. */
+FmuStatus model_sample(FmuInstance *c);
 /* Optional (a config.h defining MODEL_HAS_EXTRA_STATE): state beyond FmuData that the
  * model keeps in c->extra (e.g. the plant's transport-delay history), saved in FMU states. */
 FmuStatus model_extra_create(FmuInstance *c);  /* at instantiation; may allocate via fmu_calloc into c->extra */

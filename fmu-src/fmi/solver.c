@@ -77,6 +77,10 @@ FmuStatus fmu_do_step(FmuInstance *c, const char *fn, double tc, double H)
         return fmu_error(c, "%s: communicationStepSize %g needs more than %g internal steps of "
                          "solver_step = %g s", fn, H, FMU_MAX_SUBSTEPS, hmax);
     if (fmu_update(c) != FMU_STATUS_OK) return FMU_STATUS_ERROR;   /* outputs at tc: what the importer read */
+#ifdef MODEL_HAS_SAMPLE
+    /* the outputs at tc stay as the importer read them: a sample that changes states must keep them */
+    if (model_sample(c) != FMU_STATUS_OK) return FMU_STATUS_ERROR;
+#endif
 
     /* full sub-steps of hmax, then a shorter last one. Step lengths come from H and hmax
      * alone (not from differences of time values), so the result does not depend on how the

@@ -11,6 +11,7 @@ and the worst case with the box point and seed where it occurs.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -80,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed-param", default="plant.noise_seed")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--set", action="append", default=[], metavar="INSTANCE.PARAM=VALUE")
+    p.add_argument("--rows", metavar="FILE", help="also write every run (box point as factors, seed, status, "
+                   "metrics) to FILE, one JSON object per line")
     a = p.parse_args(argv)
     try:
         rows = evaluate(Path(a.scenario), a.variant, a.box, a.interior, a.noise_seeds, a.seed_param, a.seed, a.set)
@@ -87,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"harness: error: {e}", file=sys.stderr)
         return 2
     print(summary(rows), end="")
+    if a.rows:
+        Path(a.rows).write_text("".join(json.dumps(r) + "\n" for r in rows))
     return 0
 
 

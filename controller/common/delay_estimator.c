@@ -1,0 +1,134 @@
+/* Online dead-time estimate for the Smith-type predictor (predictor.c): first-response timing against
+ * the predictor's own delay-free model.
+ *
+ * The predictor runs a delay-free nominal model xm (eq. 15) on the applied input, so the model flow xm1
+ * moves when u moves, and the measured flow y = x1(t - L) moves L later (eq. 14). Both flows pass the
+ * same first-order high-pass (time constant delay_hp, which removes the operating point and a gain error's
+ * offset), and the time each one first crosses the level delay_threshold in the model's direction is
+ * interpolated between samples. A pure delay commutes with the filter, so the two crossings are exactly L
+ * apart for a model that matches the plant; a gain error k shifts the crossing of the cubic onset
+ * (y ~ k g u tau^3 / 6) by (k^(-1/3) - 1) of the model's crossing lag only (about 0.02 s for k = 0.85).
+ * This is first-response (transport-lag) identification, as in the event-based delay estimators for
+ * Smith predictors (Normey-Rico & Camacho 2007, ch. 7; Bjorklund & Ljung 2003, "A review of time-delay
+ * estimation techniques", threshold/area methods), made insensitive to the slope of the onset by timing
+ * the model's response with the same rule.
+ *
+ * Sequence: at rest (EST_IDLE) the model's crossing arms the estimator (EST_WAITING): the observer and the
+ * correction are held, since the measurement can tell nothing about the move until it arrives. A
+ * measured crossing in [t_model + L_min, t_model + L_max] that the next sample confirms (against a single
+ * noise sample over the level) gives L_hat = t_y - t_model, clamped to [L_min, L_max]; the observer is then
+ * placed on the model's delayed state plus the held correction, xhat = xm(t - L_hat) + corr, so the law's
+ * prediction xm(t) + xhat - xm(t - L_hat) is continuous. Without a response by t_model + L_max the old
+ * estimate is kept. The next move is timed once the model has been quiet (|hp xm1| < level / 2) for
+ * delay_rest: the estimate is held while the loop is at rest and between moves. */
+#include <math.h>
+#include "delay_estimator.h"
+
+typedef char estimator_is_doubles[sizeof(DelayEstimator) == ESTIMATOR_FIELDS * sizeof(double) ? 1 : -1];
+static const int XHAT_VR[3] = { VR_xhat1, VR_xhat2, VR_xhat3 };
+
+bool estimator_on(const FmuInstance *c) { return V(delay_estimation) != 0.0; }
+
+fmi2Status estimator_check(FmuInstance *c)
+{
+    if (!estimator_on(c)) return fmi2OK;
+    fmi2Status st = fmi2OK;
+    if (V(predictor) == 0.0) st = fmu_error(c, "delay_estimation needs predictor = true");
+    if (!(V(L_min) <= V(L_max)))
+        st = fmu_error(c, "L_min = %g must not exceed L_max = %g (delay_estimation)", V(L_min), V(L_max));
+    if (!(V(dead_time) >= V(L_min) && V(dead_time) <= V(L_max)))
+        st = fmu_error(c, "dead_time = %g, the start value of the estimate, must lie in [L_min, L_max] = [%g, %g]",
+                       V(dead_time), V(L_min), V(L_max));
+    return st;
+}
+
+void estimator_reset(DelayEstimator *e, double L0)
+{
+    *e = (DelayEstimator){ 0 };
+    e->phase = EST_IDLE;
+    e->L_hat = L0;
+    e->sign = 1.0;
+}
+
+bool estimator_holds(const DelayEstimator *e) { return e->phase == EST_WAITING; }
+
+/* time at which a signal going from a (at t0) to b (at t1) crosses the level */
+static double crossing(double t0, double t1, double a, double b, double level)
+{
+    return b == a ? t1 : t0 + (t1 - t0) * (level - a) / (b - a);
+}
+
+static void place_observer(FmuInstance *c, const DelayEstimator *e, double t,
+                           double (*history)(const FmuInstance *, int, double))
+{
+    for (int i = 0; i < 3; i++) c->d.v[XHAT_VR[i]] = history(c, i, t - e->L_hat) + e->corr[i];
+}
+
+void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double))
+{
+    const double t = c->d.time, y = V(y), xm1 = V(xm1), level = V(delay_threshold);
+    if (e->sampled != 0.0 && t <= e->t_last) return;                  /* this sample was taken */
+    if (e->sampled == 0.0) {
+        e->sampled = 1.0;
+        e->t_last = e->t_quiet = t;
+        e->lp_y = y;
+        e->lp_m = xm1;
+        return;
+    }
+    const double dt = t - e->t_last, a = dt / (V(delay_hp) + dt);   /* backward-Euler low-pass */
+    e->lp_y += a * (y - e->lp_y);
+    e->lp_m += a * (xm1 - e->lp_m);
+    const double r = y - e->lp_y, m = xm1 - e->lp_m;
+
+    switch ((int)e->phase) {
+    case EST_IDLE:
+        if (fabs(m) >= level) {                                       /* the model moved: time it */
+            e->sign = m > 0.0 ? 1.0 : -1.0;
+            e->t_model = crossing(e->t_last, t, e->sign * e->m_prev, e->sign * m, level);
+            for (int i = 0; i < 3; i++) e->corr[i] = c->d.v[XHAT_VR[i]] - history(c, i, t - e->L_hat);
+            e->pending = 0.0;
+            e->phase = EST_WAITING;
+        }
+        break;
+    case EST_WAITING: {
+        const double sr = e->sign * r, sr_prev = e->sign * e->r_prev;
+        if (e->pending != 0.0) {
+            if (sr >= level) {                                        /* confirmed: the response arrived */
+                e->L_hat = clamp(e->t_pending - e->t_model, V(L_min), V(L_max));
+                place_observer(c, e, t, history);
+                e->phase = EST_SETTLING;
+                e->t_quiet = t;
+                break;
+            }
+            e->pending = 0.0;                                         /* a noise sample: wait on */
+        }
+        if (sr >= level && sr_prev < level) {
+            const double t_y = crossing(e->t_last, t, sr_prev, sr, level);
+            if (t_y >= e->t_model + V(L_min)) { e->pending = 1.0; e->t_pending = t_y; }
+        } else if (t > e->t_model + V(L_max) + 2.0 * dt) {             /* no response: keep the estimate */
+            place_observer(c, e, t, history);
+            e->phase = EST_SETTLING;
+            e->t_quiet = t;
+        }
+        break;
+    }
+    default:                                                          /* EST_SETTLING */
+        if (fabs(m) >= 0.5 * level) e->t_quiet = t;
+        else if (t - e->t_quiet >= V(delay_rest)) e->phase = EST_IDLE;
+    }
+    e->r_prev = r;
+    e->m_prev = m;
+    e->t_last = t;
+}
+
+bool estimator_valid(const DelayEstimator *e, double t_state)
+{
+    const double *f = (const double *)e;
+    for (size_t i = 0; i < ESTIMATOR_FIELDS; i++)
+        if (!isfinite(f[i])) return false;
+    const int phase = (int)e->phase;
+    return (double)phase == e->phase && phase >= EST_IDLE && phase <= EST_SETTLING &&
+           (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
+           fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 &&
+           (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
+}

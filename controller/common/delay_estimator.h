@@ -1,0 +1,40 @@
+/* Online dead-time estimate of the predictor (delay_estimator.c): its memory, kept in the predictor's
+ * extra state and saved in FMU states. Every field is a finite double, so a state is validated by
+ * checking ranges only. */
+#ifndef DELAY_ESTIMATOR_H
+#define DELAY_ESTIMATOR_H
+
+#include "controller.h"
+
+enum { EST_IDLE = 0, EST_WAITING = 1, EST_SETTLING = 2 };
+
+typedef struct {
+    double phase;         /* EST_*: at rest / a model move is in transit / waiting for rest again */
+    double L_hat;         /* the dead time the predictor uses */
+    double sampled;       /* 1 once a sample was taken (then t_last, lp_y, lp_m are defined) */
+    double t_last;        /* time of the last sample */
+    double lp_y, lp_m;    /* low-pass of the measured flow and of the model flow xm1 (high-pass = x - lp) */
+    double r_prev, m_prev;/* high-passed measured and model flow at the last sample */
+    double t_model;       /* when the high-passed model flow crossed the level (interpolated) */
+    double sign;          /* direction of that move, +-1 */
+    double pending;       /* 1: the measurement crossed the level at t_pending, confirmation due */
+    double t_pending;
+    double t_quiet;       /* start of the current quiet interval of the model (EST_SETTLING) */
+    double corr[3];       /* the correction xhat - xm(t - L_hat) when the model moved */
+} DelayEstimator;
+
+#define ESTIMATOR_FIELDS (sizeof(DelayEstimator) / sizeof(double))
+
+bool estimator_on(const FmuInstance *c);
+fmi2Status estimator_check(FmuInstance *c);
+/* at rest, no sample taken, the estimate at L0 */
+void estimator_reset(DelayEstimator *e, double L0);
+/* the observer and the correction are held while a move is in transit (nothing to learn yet) */
+bool estimator_holds(const DelayEstimator *e);
+/* the sample at a communication point (MODEL_HAS_SAMPLE); `history(i, t)` is the predictor's model
+ * state xm_{i+1} at time t, used to bring the observer to the estimated delay */
+void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double));
+/* a deserialized estimator is acceptable (ranges, phase, nothing after the state's time) */
+bool estimator_valid(const DelayEstimator *e, double t_state);
+
+#endif

@@ -1,0 +1,143 @@
+"""Online dead-time estimate of the SMC predictor (issue 21, controller/common/delay_estimator.c): it
+converges on a noise-free step, it is held before the response arrives and at rest, the loop with the
+estimate is the loop with the exact delay, FMU states carry it, and bad options are refused."""
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from fmuutil import ROOT, Fmu, closed_loop
+from test_fmi_layer import expect_error
+from test_robust_control import PREDICTED, _metrics
+
+NOMINAL_DELAY = 2.65                                  # eq. 14, all the controller is told
+ESTIMATING = {**PREDICTED, "predictor": True, "dead_time": NOMINAL_DELAY, "delay_estimation": True,
+              "L_min": 1.0, "L_max": 4.0}
+H = 1e-2                                              # the communication step of the 10 ms scenarios
+
+
+def _loop(true_delay: float, ctrl: dict, stop: float = 14.0) -> dict[str, np.ndarray]:
+    return closed_loop("HgoSmcDsc", stop, H, plant_params={"dead_time": true_delay}, ctrl_params=ctrl,
+                       record=("L_hat",))
+
+
+@pytest.mark.parametrize("factor", [0.7, 1.0, 1.3])
+def test_estimate_converges_on_a_noise_free_step_and_is_held_until_the_response_arrives(factor):
+    """Both flows cross the level at sample instants h apart, and the crossings are interpolated
+    linearly between samples: the estimate is within one communication step of the plant's delay. Until
+    the measured flow moves (t < L) the estimate is still the nominal value."""
+    L = factor * NOMINAL_DELAY
+    r = _loop(L, ESTIMATING)
+    assert abs(r["L_hat"][-1] - L) <= H
+    before = r["time"] < L
+    assert np.all(r["L_hat"][before] == NOMINAL_DELAY)
+    after = r["time"] > L + 2.0                       # the estimate does not move again at rest
+    assert np.ptp(r["L_hat"][after]) == 0.0
+
+
+@pytest.mark.parametrize("factor", [0.7, 1.3])
+def test_the_loop_with_the_estimate_is_the_loop_with_the_exact_delay(factor):
+    """With the estimate the predictor loop is the one that knows the delay, up to the estimate's error:
+    a delay error dL moves y by about dL * max|y'| (y' from the known-delay run)."""
+    L = factor * NOMINAL_DELAY
+    est = _loop(L, ESTIMATING)
+    known = _loop(L, {**PREDICTED, "predictor": True, "dead_time": L})
+    dl = abs(est["L_hat"][-1] - L)
+    slope = np.max(np.abs(np.gradient(known["y"], known["time"])))
+    assert np.max(np.abs(est["y"] - known["y"])) <= 2.0 * (dl + H) * slope
+    told = _loop(L, {**PREDICTED, "predictor": True, "dead_time": NOMINAL_DELAY})   # the control: no estimate
+    assert np.max(np.abs(told["y"] - known["y"])) > 5.0 * np.max(np.abs(est["y"] - known["y"]))
+
+
+def test_estimation_off_is_the_predictor_with_the_told_delay():
+    """delay_estimation = false (the default) leaves the predictor as it was: L_hat reports dead_time and
+    the run is bit-identical to one that does not mention the new parameters."""
+    params = {**PREDICTED, "predictor": True, "dead_time": NOMINAL_DELAY}
+    a = _loop(2.0, params, stop=6.0)
+    b = _loop(2.0, {**params, "delay_estimation": False, "L_min": 0.1, "L_max": 9.0}, stop=6.0)
+    assert np.array_equal(a["y"], b["y"]) and np.array_equal(a["u"], b["u"])
+    assert np.all(a["L_hat"] == NOMINAL_DELAY)
+
+
+def _step(ctrl: Fmu, plant: Fmu, t0: float, n: int) -> list[tuple[float, float]]:
+    out = []
+    for k in range(n):
+        t = t0 + k * H
+        ctrl.set(y=plant.get("y_meas"), yd=10.0)
+        plant.set(u=ctrl.get("u"))
+        out.append((ctrl.get("u"), ctrl.get("L_hat")))
+        plant.fmu.doStep(t, H)
+        ctrl.fmu.doStep(t, H)
+    return out
+
+
+@pytest.mark.parametrize("t_state", [1.0, 5.0], ids=["response_in_transit", "after_the_estimate"])
+def test_fmu_state_carries_the_estimator(t_state):
+    """A state taken while the response is in transit (observer held) or after the estimate was made,
+    restored into a fresh instance, continues bit-identically, estimate included."""
+    plant = Fmu("GlueDosingPlant", name="plant").init(dead_time=3.2, disturbance=1)
+    ctrl = Fmu("HgoSmcDsc", name="controller")
+    ctrl.fmu.setupExperiment(startTime=0.0)
+    ctrl.set(**ESTIMATING)
+    ctrl.fmu.enterInitializationMode()
+    ctrl.set(y=0.0, yd=10.0)
+    ctrl.fmu.exitInitializationMode()
+    n0 = int(round(t_state / H))
+    _step(ctrl, plant, 0.0, n0)
+    p_state = plant.fmu.getFMUstate()
+    blob = ctrl.fmu.serializeFMUstate(ctrl.fmu.getFMUstate())
+    first = _step(ctrl, plant, t_state, 500)
+    assert abs(first[-1][1] - 3.2) <= H                 # the run went through the estimate
+    plant.fmu.setFMUstate(p_state)
+    other = Fmu("HgoSmcDsc", name="other")
+    other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(blob))
+    assert _step(other, plant, t_state, 500) == first
+    for inst in (other, ctrl, plant):
+        inst.free()
+
+
+@pytest.mark.parametrize("params, words", [
+    ({"L_min": 3.0, "L_max": 2.0}, ["L_min", "L_max"]),
+    ({"dead_time": 5.0}, ["dead_time", "[L_min, L_max]"]),
+    ({"predictor": False}, ["delay_estimation", "predictor"]),
+])
+def test_bad_estimation_options_are_refused_at_initialization(params, words):
+    ctrl = Fmu("HgoSmcDsc")
+    ctrl.fmu.setupExperiment(startTime=0.0)
+    ctrl.set(**{**ESTIMATING, **params})
+    ctrl.fmu.enterInitializationMode()
+    expect_error(ctrl, ctrl.fmu.exitInitializationMode, *words)
+    ctrl.free()
+
+
+# ---- the shipped variant against the issue's targets ------------------------------------------------
+K_B = 0.011733041929739355
+
+
+def _variant_params() -> dict:
+    raw = tomllib.loads((ROOT / "scenarios" / "dead_time_10ms.toml").read_text())
+    item = next(v for v in raw["variants"] if v["name"] == "HgoSmcDsc_adaptive")
+    return item["fmus"]["controller"]["parameters"]
+
+
+def test_the_shipped_variant_is_told_only_the_nominal_delay():
+    p = _variant_params()
+    assert p["delay_estimation"] is True and p["dead_time"] == NOMINAL_DELAY
+    assert p["L_min"] <= 0.7 * NOMINAL_DELAY and p["L_max"] >= 1.3 * NOMINAL_DELAY
+
+
+@pytest.mark.parametrize("delay, kb", [(0.7, 1.0), (1.3, 1.0), (0.7, 0.85), (1.3, 1.15)],
+                         ids=["x0.7", "x1.3", "x0.7_Kb0.85", "x1.3_Kb1.15"])
+def test_adaptive_variant_meets_the_targets_of_issue_21(delay, kb):
+    """10 ms, |u| <= 200, noise, paper disturbance, the delay unknown to the controller: 2 % settling within
+    L + 6.2 s, overshoot <= 2 %, sse <= 0.004, a calm drive (sd of u over the last 10 s <= 10)."""
+    L = delay * NOMINAL_DELAY
+    m = _metrics("dead_time_10ms.toml", [f"plant.dead_time={L!r}", f"plant.K_b={kb * K_B!r}"])
+    a = m["HgoSmcDsc_adaptive"]
+    assert a["peak_u"] <= 200.0 and "diverged_at" not in a
+    assert L + 4.66 <= a["settling_time"] <= L + 6.2
+    assert a["overshoot"] <= 2.0 and a["sse"] <= 0.004 and a["u_sd_settled"] <= 10.0
+    assert math.isfinite(a["u_travel_settled"])
