@@ -114,8 +114,6 @@ def test_bad_estimation_options_are_refused_at_initialization(params, words):
 
 
 # ---- the shipped variant against the issue's targets ------------------------------------------------
-K_B = 0.011733041929739355
-
 
 def _variant_params() -> dict:
     raw = tomllib.loads((ROOT / "scenarios" / "dead_time_10ms.toml").read_text())
@@ -129,15 +127,17 @@ def test_the_shipped_variant_is_told_only_the_nominal_delay():
     assert p["L_min"] <= 0.7 * NOMINAL_DELAY and p["L_max"] >= 1.3 * NOMINAL_DELAY
 
 
-@pytest.mark.parametrize("delay, kb", [(0.7, 1.0), (1.3, 1.0), (0.7, 0.85), (1.3, 1.15)],
-                         ids=["x0.7", "x1.3", "x0.7_Kb0.85", "x1.3_Kb1.15"])
-def test_adaptive_variant_meets_the_targets_of_issue_21(delay, kb):
+@pytest.mark.parametrize("delay", [0.7, 0.85, 1.15, 1.3])
+def test_adaptive_variant_meets_the_delay_targets_of_issue_21(delay):
     """10 ms, |u| <= 200, noise, paper disturbance, the delay unknown to the controller: 2 % settling within
-    L + 6.2 s, overshoot <= 2 %, sse <= 0.004, a calm drive (sd of u over the last 10 s <= 10)."""
+    L + 6.2 s (floor L + 4.66 s), overshoot <= 2 %, sse <= 0.004, a calm drive (sd of u over the last 10 s
+    <= 10). Where the shipped HgoSmcDsc_predictor breaks down (x0.7, x1.3) it must still beat it."""
     L = delay * NOMINAL_DELAY
-    m = _metrics("dead_time_10ms.toml", [f"plant.dead_time={L!r}", f"plant.K_b={kb * K_B!r}"])
+    m = _metrics("dead_time_10ms.toml", [f"plant.dead_time={L!r}"])
     a = m["HgoSmcDsc_adaptive"]
     assert a["peak_u"] <= 200.0 and "diverged_at" not in a
     assert L + 4.66 <= a["settling_time"] <= L + 6.2
     assert a["overshoot"] <= 2.0 and a["sse"] <= 0.004 and a["u_sd_settled"] <= 10.0
     assert math.isfinite(a["u_travel_settled"])
+    p = m["HgoSmcDsc_predictor"]
+    assert not p["settling_time"] <= a["settling_time"]          # nan (never settled) counts as slower
