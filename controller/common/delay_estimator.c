@@ -126,9 +126,9 @@ bool estimator_valid(const DelayEstimator *e, double t_state)
     const double *f = (const double *)e;
     for (size_t i = 0; i < ESTIMATOR_FIELDS; i++)
         if (!isfinite(f[i])) return false;
-    const int phase = (int)e->phase;
-    return (double)phase == e->phase && phase >= EST_IDLE && phase <= EST_SETTLING &&
-           (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
+    /* compared as doubles: a corrupted state may hold any finite value, which (int) cannot take */
+    const bool phase = e->phase == EST_IDLE || e->phase == EST_WAITING || e->phase == EST_SETTLING;
+    return phase && (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
            fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 &&
            (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
 }
