@@ -15,16 +15,16 @@
 
 #define MODEL_IDENTIFIER "GlueDosingPlant"
 #define MODEL_DESCRIPTION "Particleboard glue mixing and dosing plant: frequency converter, squirrel-cage motor " \
-    "and pump channel (Wang et al. 2018, eqs. 6-16), with disturbance, converter limits, dead zone, dead time " \
-    "and sensor noise options"
+    "and pump channel (Wang et al. 2018, eqs. 6-16), with disturbance, converter limits, dead zone, dead time, " \
+    "plug-flow pipe delay and sensor noise options"
 #define MODEL_SOLVER_STEP 1e-3
 #define MODEL_STOP_TIME 10.0
 #define MODEL_STEP_SIZE 1e-3
-#define MODEL_HAS_STEP_DONE 1     /* records the flow history of the dead time */
-#define MODEL_HAS_EXTRA_STATE 1   /* the dead-time history (plant_extra.c) */
+#define MODEL_HAS_STEP_DONE 1     /* records the flow histories of the dead time and the pipe */
+#define MODEL_HAS_EXTRA_STATE 1   /* the dead-time and pipe histories (plant_extra.c) */
 
 /* units beyond the layer's (fmu-src/fmi/units.h): U(name, kg, m, s, A, K, mol, cd, rad, factor, offset),
- * DU(unit, display name, factor, offset); 1 L/min = 1/60000 m3/s, 1 rpm = 2 pi / 60 rad/s */
+ * DU(unit, display name, factor, offset); 1 L = 1e-3 m3, 1 L/min = 1/60000 m3/s, 1 rpm = 2 pi / 60 rad/s */
 #define PLANT_RPM 0.10471975511965977
 #define MODEL_UNITS(U, DU) \
     U("Hz", 0, 0, -1, 0, 0, 0, 0, 0, 1.0, 0.0) \
@@ -34,6 +34,7 @@
     DU("rpm", "rad/s", PLANT_RPM, 0.0) \
     U("rpm/s", 0, 0, -2, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
     U("rpm/Hz", 0, 0, 0, 0, 0, 0, 0, 1, PLANT_RPM, 0.0) \
+    U("L", 0, 3, 0, 0, 0, 0, 0, 0, 1e-3, 0.0) \
     U("L/min", 0, 3, -1, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
     DU("L/min", "L/h", 60.0, 0.0) \
     DU("L/min", "m3/h", 0.06, 0.0) \
@@ -54,7 +55,8 @@ enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
     DER(converter_freq, "Hz/s", "Rate of change of the converter frequency", "u d_ext converter_freq") \
     DER(motor_speed, "rpm/s", "Motor acceleration", "converter_freq motor_speed") \
     DER(x1, "L/min/s", "Flow rate of change", "motor_speed x1") \
-    OUT(y, "L/min", "Glue flow h (eq. 10), after the optional transport delay", "x1") \
+    OUT(y, "L/min", "Glue flow h (eq. 10) at the flowmeter, after the optional transport delays (pipe_volume, " \
+        "then dead_time)", "x1") \
     OUT(y_meas, "L/min", "Measured glue flow: y plus seeded sensor noise", "x1") \
     OUT(x2, "L/min/s", "First derivative of the flow x1 (x2 of eq. 16)", "motor_speed x1") \
     OUT(x3, "L/min/s2", "Second derivative of the flow x1 (x3 of eq. 16)", "converter_freq motor_speed x1") \
@@ -82,6 +84,11 @@ enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_RANDOM = 2, DIST_CONSTANT = 3 };
       "holds at most 1e6 samples (16 MB): samples closer than dead_time/1e6 are merged") \
     P(noise_sd, 0.0, 0.0, 1e3, "L/min", "Standard deviation of the sensor noise on y_meas (0: off)") \
     P(noise_period, 1e-3, 1e-9, 1e3, "s", "Sample period of the sensor noise (held in between)") \
-    IP(noise_seed, 1, 0, 2147483647, "Seed of the sensor noise")
+    IP(noise_seed, 1, 0, 2147483647, "Seed of the sensor noise") \
+    P(pipe_volume, 0.0, 0.0, 1e6, "L", "Glue volume of the pipe between pump and flowmeter: plug-flow transport " \
+      "delay L(t) with integral of x1/60 over [t - L, t] = pipe_volume, before dead_time (0: off; Co-Simulation " \
+      "only). Each of its two histories holds at most 1e6 samples (16 MB): samples closer than pipe_volume/1e6 " \
+      "of pumped volume are merged") \
+    OUT(transport_delay, "s", "Current plug-flow transport delay L(t) of the pipe (0 without pipe_volume)", "")
 
 #endif

@@ -44,6 +44,9 @@ fmi2Status model_check(FmuInstance *c)
         st = fmu_error(c, "converter_freq = %g starts outside [f_min, f_max]", V(converter_freq));
     if (V(dead_time) > 0.0 && c->type == fmi2ModelExchange)
         st = fmu_error(c, "dead_time = %g: the transport delay is available in Co-Simulation only", V(dead_time));
+    if (V(pipe_volume) > 0.0 && c->type == fmi2ModelExchange)
+        st = fmu_error(c, "pipe_volume = %g: the plug-flow transport delay is available in Co-Simulation only",
+                       V(pipe_volume));
     /* seeded noise and random disturbance: hold intervals must be resolvable at the start (noise.h) */
     if (init && V(noise_sd) > 0.0 && !noise_resolves(c->d.time, V(noise_period)))
         st = fmu_error(c, "noise_period = %g: at t = %g the noise index exceeds 2^53 (use a longer period or an "
@@ -60,6 +63,9 @@ void model_initialize(FmuInstance *c)
      * cannot lie after the time, which Model Exchange may set anywhere (fmi2SetTime) */
     delay_clear(plant_delay(c));
     if (V(dead_time) > 0.0) delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time));
+    /* the pipe (Co-Simulation only, like the dead time): filled with glue that left at the start flow (pipe.h) */
+    pipe_clear(plant_pipe(c));
+    if (V(pipe_volume) > 0.0) pipe_start(plant_pipe(c), c->d.time, V(x1), V(pipe_volume));
 }
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
@@ -82,7 +88,10 @@ void model_outputs(FmuInstance *c, const double *x)
     double dspeed = (V(K_d) * x[XI_converter_freq] - x[XI_motor_speed]) / V(T_d);
     V(x2) = (V(K_b) * x[XI_motor_speed] - x[XI_x1]) / V(T_b);
     V(x3) = (V(K_b) * dspeed - V(x2)) / V(T_b);
-    V(y) = (V(dead_time) > 0.0 && plant_delay(c)->n > 0) ? delay_value(plant_delay(c), t - V(dead_time)) : x[XI_x1];
+    /* flowmeter: the plug flow x1(t - L(t)) of the pipe, then the dead time: y(t) = plug(t - dead_time) */
+    const double plug = V(pipe_volume) > 0.0 ? pipe_meter_flow(plant_pipe(c), V(pipe_volume), x[XI_x1]) : x[XI_x1];
+    V(transport_delay) = V(pipe_volume) > 0.0 ? pipe_delay(plant_pipe(c), V(pipe_volume), t) : 0.0;
+    V(y) = (V(dead_time) > 0.0 && plant_delay(c)->n > 0) ? delay_value(plant_delay(c), t - V(dead_time)) : plug;
     V(y_meas) = V(y);
     if (V(noise_sd) > 0.0)
         V(y_meas) += V(noise_sd) * noise_normal((uint64_t)fmu_to_int(V(noise_seed)), noise_index(t, V(noise_period)));
@@ -91,8 +100,15 @@ void model_outputs(FmuInstance *c, const double *x)
 
 fmi2Status model_step_done(FmuInstance *c)
 {
-    if (V(dead_time) > 0.0 && !delay_push(plant_delay(c), c->d.time, V(x1), V(dead_time)))
+    double plug = V(x1);
+    if (V(pipe_volume) > 0.0) {
+        if (!pipe_record(plant_pipe(c), c->d.time, V(x1), V(pipe_volume)))
+            return fmu_error(c, "pipe_volume history: cannot record x1 = %g at t = %.17g (not finite, or out of "
+                             "memory)", V(x1), c->d.time);
+        plug = pipe_meter_flow(plant_pipe(c), V(pipe_volume), V(x1));
+    }
+    if (V(dead_time) > 0.0 && !delay_push(plant_delay(c), c->d.time, plug, V(dead_time)))
         return fmu_error(c, "dead time history: cannot record x1 = %g at t = %.17g (not finite, or out of "
-                         "memory)", V(x1), c->d.time);
+                         "memory)", plug, c->d.time);
     return fmi2OK;
 }
