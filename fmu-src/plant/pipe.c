@@ -26,10 +26,14 @@ void pipe_free(PipeLine *p)
     delay_free(&p->depart);
 }
 
-/* one sample in both lines (same key, same span: the pruning and merging of delay_push keep the keys equal) */
+/* one sample in both lines (same key, same span: the pruning and merging of delay_push keep the keys equal);
+ * out of memory, the lines may differ: both are emptied, so even the error state's FMU state stays valid */
 static int push(PipeLine *p, double vc, double x1, double t, double volume)
 {
-    return delay_push(&p->flow, vc, x1, volume) && delay_push(&p->depart, vc, t, volume);
+    if (delay_push(&p->flow, vc, x1, volume) && delay_push(&p->depart, vc, t, volume)) return 1;
+    delay_clear(&p->flow);
+    delay_clear(&p->depart);
+    return 0;
 }
 
 int pipe_start(PipeLine *p, double t0, double x1, double volume)
@@ -37,9 +41,10 @@ int pipe_start(PipeLine *p, double t0, double x1, double volume)
     pipe_clear(p);
     /* the volume in the pipe left the pump at the start flow x1 (x1 > 0: over the last 60 V / x1 seconds) */
     const double before = x1 > 0.0 ? fmax(t0 - 60.0 * volume / x1, PIPE_EARLIEST) : t0;
+    if (!isfinite(t0) || !isfinite(x1)) return 0;
     p->t = t0;
     p->x1 = x1;
-    return isfinite(t0) && isfinite(x1) && push(p, -volume, x1, before, volume) && push(p, 0.0, x1, t0, volume);
+    return push(p, -volume, x1, before, volume) && push(p, 0.0, x1, t0, volume);
 }
 
 int pipe_record(PipeLine *p, double t, double x1, double volume)
@@ -48,9 +53,9 @@ int pipe_record(PipeLine *p, double t, double x1, double volume)
     /* pumped volume: trapezoid of max(x1, 0) / 60 over [p->t, t]; the plug stands still otherwise */
     const double vc = delay_last_time(&p->flow);
     const double next = vc + (t - p->t) * (fmax(p->x1, 0.0) + fmax(x1, 0.0)) / 120.0;
+    if (!isfinite(next) || !isfinite(x1) || !isfinite(t)) return 0;     /* refused before anything changes */
     p->t = t;
     p->x1 = x1;
-    if (!isfinite(next) || !isfinite(x1)) return 0;
     return next > vc ? push(p, next, x1, t, volume) : 1;
 }
 

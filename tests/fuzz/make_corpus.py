@@ -68,6 +68,10 @@ SEEDS = {
                + me(9, 1) + me(5) + me(6, 1),
     "two_slots": instantiate() + instantiate(me=True, slot=1) + init() + init(slot=1) + step(2) + me(7, slot=1)
                  + state(0) + state(0, slot=1) + serialize_flip(80, 0xFF, 1, slot=1) + state(1, 1, slot=1),
+    # the plant's pipe (Reals 31 pipe_volume = 0.05 L, 28 dead_time, 5 x1 = 10 L/min, 1 u): the pipe history
+    # is pruned within the steps, then states and serializations carry it
+    "cs_pipe": instantiate() + set_real(31, 0.05) + set_real(28, 0.02) + set_real(5, 10.0) + set_real(1, 98.0)
+               + init() + step(4, 3) + state(0) + step(2, 3) + state(1) + serialize_flip(400, 0x01, 1) + get_all(),
     "big_start": instantiate() + bytes([LIFECYCLE, 0, 0, 0, 0, 9, 0, 9, 0, 3]) + bytes([LIFECYCLE, 1])
                  + bytes([LIFECYCLE, 2]) + step(2) + get_all(),
 }
