@@ -8,6 +8,7 @@ import struct
 import numpy as np
 import pytest
 from scipy import signal
+from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from fmuutil import Fmu, expect_error
@@ -148,6 +149,65 @@ def test_reverse_flow_does_not_move_the_plug():
     # the glue frozen at the meter left the pump at tau with volume(tau, t_zero) = V
     tau = t_zero - s.delay(t_zero, V_265)
     assert r["y"][late][0] == pytest.approx(s.x1(tau), abs=1e-6)
+
+
+def test_flow_resuming_after_reverse_flow_follows_the_exact_plug():
+    """u: steady state of 10 L/min, at t = 0 that of -10, at t = 8 s that of +10 again. The pump flow x1 (two
+    superposed step responses) is negative over [t_a, t_b]; the plug stands still there. Reference: L(t)
+    from brentq on the pumped volume of max(x1, 0), integrated with quad between the zero crossings. When
+    the glue pumped after the standstill reaches the meter, L drops by the standstill's length (the
+    departure time jumps from t_a to t_b); samples within 2 ms of that instant are left out."""
+    ss = steady_state(10.0)
+    ss.pop("u")
+    down, up = steady_state(-10.0)["u"], steady_state(10.0)["u"]
+    inst = Fmu("GlueDosingPlant").init(pipe_volume=V_265, **ss)
+    h, n, t_up = 0.01, 2000, 8.0
+    got = np.empty((n + 1, 2))
+    for k in range(n + 1):
+        inst.set(u=down if k * h < t_up - 1e-9 else up)
+        got[k] = inst.get("transport_delay"), inst.get("y")
+        if k < n:
+            inst.fmu.doStep(k * h, h)
+    inst.free()
+    a, b = StepResponse(10.0, -10.0), StepResponse(0.0, 20.0)
+
+    def x1(t: float) -> float:
+        return a.x1(t) + (b.x1(t - t_up) if t > t_up else 0.0)
+
+    t_a, t_b = brentq(x1, 0.1, t_up, xtol=1e-14), brentq(x1, t_up, 20.0, xtol=1e-14)
+
+    def pumped(t: float) -> float:                 # volume of max(x1, 0) / 60 over [0, t]; x1 >= 0 before 0
+        if t <= t_a:
+            return a.volume(0.0, t) if t > 0.0 else t * 10.0 / 60.0
+        return a.volume(0.0, t_a) + (quad(x1, t_b, t, epsabs=1e-14, epsrel=1e-13)[0] / 60.0 if t > t_b else 0.0)
+
+    def delay(t: float) -> float:
+        target = pumped(t) - V_265
+        if target <= 0.0:
+            dep = target * 60.0 / 10.0                                  # left before t = 0 at 10 L/min
+        elif target <= pumped(t_a) and pumped(t) == pumped(t_a):       # standing still: frozen at the meter
+            dep = brentq(lambda s: pumped(s) - target, 0.0, t_a, xtol=1e-14)
+        else:
+            lo = 0.0 if target <= pumped(t_a) else t_b
+            dep = brentq(lambda s: pumped(s) - target, lo, t, xtol=1e-14)
+        return t - dep
+
+    t = np.arange(n + 1) * h
+    ref = np.array([delay(x) for x in t])
+    jump = brentq(lambda s: pumped(s) - V_265 - pumped(t_a), t_b, 20.0, xtol=1e-14)
+    keep = np.abs(t - jump) > 2e-3
+    assert ref.max() > 8.0 and ref[-1] < 4.0 and keep.sum() >= n   # L grew through the standstill, then dropped
+    # error bound per sample: the departure time is linear in volume between the 1 ms steps, where the pumped
+    # volume is quadratic in time: h^2/8 |x1'| / x1 at the departure (large where x1 -> 0 near t_a and t_b),
+    # x2 for margin, plus 3e-7 s for the rest (budget of the step test); the flow errs by |x1'| times that
+    # plus h^2/8 |x1''| <= 1e-6 L/min
+    dep = t - ref
+    slope = np.array([(x1(d + 1e-6) - x1(d - 1e-6)) / 2e-6 for d in dep])
+    flow = np.array([x1(d) for d in dep])
+    tol_l = 3e-7 + 2.0 * 1e-6 / 8.0 * np.abs(slope) / np.maximum(flow, 1e-3)
+    assert np.all(np.abs(got[keep, 0] - ref[keep]) <= tol_l[keep])
+    assert np.all(np.abs(got[keep, 1] - flow[keep]) <= (np.abs(slope) * tol_l + 1e-6)[keep])
+    assert np.median(tol_l[keep]) < 1e-6                            # the bound is tight for most samples
 
 
 def test_dead_time_comes_after_the_pipe():

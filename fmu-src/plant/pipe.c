@@ -50,7 +50,9 @@ int pipe_start(PipeLine *p, double t0, double x1, double volume)
 int pipe_record(PipeLine *p, double t, double x1, double volume)
 {
     if (p->flow.n == 0) return 1;
-    /* pumped volume: trapezoid of max(x1, 0) / 60 over [p->t, t]; the plug stands still otherwise */
+    /* pumped volume: trapezoid of max(x1, 0) / 60 over [p->t, t]; the plug stands still otherwise. After a
+     * standstill the departure time jumps; the glue of the first step after it is interpolated across the
+     * standstill, a volume of ~|x1'| h^2 / 120 (x1 is continuous and ~0 there) that passes the meter at once */
     const double vc = delay_last_time(&p->flow);
     const double next = vc + (t - p->t) * (fmax(p->x1, 0.0) + fmax(x1, 0.0)) / 120.0;
     if (!isfinite(next) || !isfinite(x1) || !isfinite(t)) return 0;     /* refused before anything changes */
