@@ -6,6 +6,7 @@
 /* units of the controllers beyond the layer's (fmu-src/fmi/units.h); 1 L/min = 1/60000 m3/s.
  * A controller needing more units #undefs MODEL_UNITS and extends CONTROLLER_UNITS. */
 #define CONTROLLER_UNITS(U, DU) \
+    U("L", 0, 3, 0, 0, 0, 0, 0, 0, 1e-3, 0.0) \
     U("L/min", 0, 3, -1, 0, 0, 0, 0, 0, 1.0 / 60000.0, 0.0) \
     DU("L/min", "L/h", 60.0, 0.0) \
     DU("L/min", "m3/h", 0.06, 0.0) \
@@ -110,7 +111,10 @@
       "flow and measured flow (well above the sensor noise; with delay_estimation)") \
     P(delay_hp, 1.0, 1e-6, 1e6, "s", "Time constant of the high-pass both flows go through before the level test") \
     P(delay_rest, 1.0, 0.0, 1e6, "s", "Time the model must stay below half the level before the next move is timed") \
-    OUT(L_hat, "s", "Dead time the predictor uses: the estimate with delay_estimation, else dead_time", NULL)
+    OUT(L_hat, "s", "Dead time the predictor uses: the estimate with delay_estimation, else dead_time", NULL) \
+    IP(delay_model, 0, 0, 1, "What the estimate is of: 0 a dead time (L fixed), 1 a plug-flow pipe (its volume " \
+       "V fixed, L(t) from the model flow: integral over [t - L, t] of xm1 / 60 = V); with delay_estimation") \
+    OUT(V_hat, "L", "Estimated pipe volume (delay_model = 1; else 0)", NULL)
 
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

@@ -64,7 +64,8 @@ static void place_observer(FmuInstance *c, const DelayEstimator *e, double t,
     for (int i = 0; i < 3; i++) c->d.v[XHAT_VR[i]] = history(c, i, t - e->L_hat) + e->corr[i];
 }
 
-void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double))
+void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double),
+                      const Transport *tr)
 {
     const double t = c->d.time, y = V(y), xm1 = V(xm1), level = V(delay_threshold);
     if (e->sampled != 0.0 && t <= e->t_last) return;                  /* this sample was taken */
@@ -86,6 +87,7 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const
             e->sign = m > 0.0 ? 1.0 : -1.0;
             e->t_model = crossing(e->t_last, t, e->sign * e->m_prev, e->sign * m, level);
             for (int i = 0; i < 3; i++) e->corr[i] = c->d.v[XHAT_VR[i]] - history(c, i, t - e->L_hat);
+            if (tr->volume) e->W_model = tr->w_now - tr->q_now * (t - e->t_model) / 60.0;
             e->pending = 0.0;
             e->phase = EST_WAITING;
         }
@@ -94,7 +96,12 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const
         const double sr = e->sign * r, sr_prev = e->sign * e->r_prev;
         if (e->pending != 0.0) {
             if (sr >= level) {                                        /* confirmed: the response arrived */
-                e->L_hat = clamp(e->t_pending - e->t_model, V(L_min), V(L_max));
+                if (tr->volume) {              /* the glue at the meter left the pump when the model moved */
+                    e->V_hat = fmax(tr->w_now - tr->q_now * (t - e->t_pending) / 60.0 - e->W_model, 0.0);
+                    e->L_hat = tr->delay_for(c, e->V_hat);
+                } else {
+                    e->L_hat = clamp(e->t_pending - e->t_model, V(L_min), V(L_max));
+                }
                 place_observer(c, e, t, history);
                 e->phase = EST_SETTLING;
                 e->t_quiet = t;
@@ -129,6 +136,6 @@ bool estimator_valid(const DelayEstimator *e, double t_state)
     /* compared as doubles: a corrupted state may hold any finite value, which (int) cannot take */
     const bool phase = e->phase == EST_IDLE || e->phase == EST_WAITING || e->phase == EST_SETTLING;
     return phase && (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
-           fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 &&
+           fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 && e->V_hat >= 0.0 &&
            (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
 }

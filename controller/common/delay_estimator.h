@@ -21,7 +21,17 @@ typedef struct {
     double t_pending;
     double t_quiet;       /* start of the current quiet interval of the model (EST_SETTLING) */
     double corr[3];       /* the correction xhat - xm(t - L_hat) when the model moved */
+    double V_hat;         /* delay_model 1: the estimated pipe volume */
+    double W_model;       /* delay_model 1: the model's pumped volume when the model moved */
 } DelayEstimator;
+
+/* delay_model 1 (plug flow): the model's pumped volume now, its flow now, and the delay L(t) a pipe of a
+ * given volume gives (clamped to [L_min, L_max]) */
+typedef struct {
+    bool volume;
+    double w_now, q_now;
+    double (*delay_for)(const FmuInstance *c, double volume);
+} Transport;
 
 #define ESTIMATOR_FIELDS (sizeof(DelayEstimator) / sizeof(double))
 
@@ -33,7 +43,8 @@ void estimator_reset(DelayEstimator *e, double L0);
 bool estimator_holds(const DelayEstimator *e);
 /* the sample at a communication point (MODEL_HAS_SAMPLE); `history(i, t)` is the predictor's model
  * state xm_{i+1} at time t, used to bring the observer to the estimated delay */
-void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double));
+void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double),
+                      const Transport *tr);
 /* a deserialized estimator is acceptable (ranges, phase, nothing after the state's time) */
 bool estimator_valid(const DelayEstimator *e, double t_state);
 

@@ -21,9 +21,11 @@
 #include "controller.h"
 #include "delay.h"
 #include "delay_estimator.h"
+#include "pipe.h"
 
 enum { NLINES = 4 };                        /* u, xm1, xm2, xm3 */
-typedef struct { DelayLine line[NLINES]; DelayEstimator est; } PredictorExtra;
+/* pipe: with delay_model = 1, the model flow's plug-flow history (fmu-src/fmi/pipe.h, as the plant) */
+typedef struct { DelayLine line[NLINES]; DelayEstimator est; PipeLine pipe; } PredictorExtra;
 
 static DelayLine *line(FmuInstance *c, int i) { return &((PredictorExtra *)c->extra)->line[i]; }
 static const DelayLine *cline(const FmuInstance *c, int i) { return &((const PredictorExtra *)c->extra)->line[i]; }
@@ -43,6 +45,24 @@ static double span_of(const FmuInstance *c)
 
 static bool holding(const FmuInstance *c) { return predictor_on(c) && estimator_holds(cest(c)); }
 
+static PipeLine *pipe_of(FmuInstance *c) { return &((PredictorExtra *)c->extra)->pipe; }
+static const PipeLine *cpipe(const FmuInstance *c) { return &((const PredictorExtra *)c->extra)->pipe; }
+static bool plug_flow(const FmuInstance *c) { return predictor_on(c) && estimator_on(c) && V(delay_model) == 1.0; }
+/* the volume the pipe history keeps: room for the estimate to grow fourfold before lookups clamp */
+static double pipe_span(const FmuInstance *c) { return fmax(4.0 * cest(c)->V_hat, 1e-9); }
+static double delay_for(const FmuInstance *c, double volume)
+{
+    return clamp(pipe_delay(cpipe(c), volume, c->d.time), V(L_min), V(L_max));
+}
+/* plug flow: the delayed state x(t - L(t)) runs at the rate d(t - L)/dt = Q(t) / Q(t - L) (the glue at the
+ * meter moves at the present flow, it left the pump at the past one); 1 for a dead time */
+static double transport_rate(const FmuInstance *c)
+{
+    if (!plug_flow(c)) return 1.0;
+    const double now = V(xm1), then = pipe_meter_flow(cpipe(c), cest(c)->V_hat, now);
+    return then > 1e-6 && now > 0.0 ? clamp(now / then, 0.0, 4.0) : 1.0;
+}
+
 fmi2Status predictor_check(FmuInstance *c)
 {
     if (V(predictor) != 0.0 && c->type == fmi2ModelExchange)
@@ -50,14 +70,23 @@ fmi2Status predictor_check(FmuInstance *c)
     return estimator_check(c);
 }
 
-void predictor_outputs(FmuInstance *c) { V(L_hat) = delay_used(c); }
+void predictor_outputs(FmuInstance *c)
+{
+    V(L_hat) = delay_used(c);
+    V(V_hat) = plug_flow(c) ? cest(c)->V_hat : 0.0;
+}
 
 static double model_history(const FmuInstance *c, int i, double t) { return delay_value(cline(c, i + 1), t); }
 
 /* communication point: the dead-time estimate takes its sample */
 fmi2Status model_sample(FmuInstance *c)
 {
-    if (predictor_on(c) && estimator_on(c)) estimator_sample(c, est(c), model_history);
+    if (!(predictor_on(c) && estimator_on(c))) return fmi2OK;
+    const bool volume = plug_flow(c);
+    const Transport tr = { volume, volume && cpipe(c)->flow.n ? delay_last_time(&cpipe(c)->flow) : 0.0, V(xm1),
+                           delay_for };
+    if (volume && !estimator_holds(est(c))) est(c)->L_hat = delay_for(c, est(c)->V_hat);   /* L(t) of the pipe */
+    estimator_sample(c, est(c), model_history, &tr);
     return fmi2OK;
 }
 
@@ -82,6 +111,7 @@ fmi2Status model_step_done(FmuInstance *c)
     }
     ok = ok && delay_push(u, t, V(u), span);
     for (int i = 0; i < 3; i++) ok = ok && delay_push(line(c, i + 1), t, c->d.v[XM_VR[i]], span);
+    if (plug_flow(c)) ok = ok && pipe_record(pipe_of(c), t, V(xm1), pipe_span(c));
     return ok ? fmi2OK : fmu_error(c, "predictor: history out of memory or not finite at t = %g", t);
 }
 
@@ -90,6 +120,7 @@ fmi2Status model_step_done(FmuInstance *c)
 void predictor_initialize(FmuInstance *c)
 {
     for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
+    pipe_clear(pipe_of(c));
     estimator_reset(est(c), fmin(fmax(V(dead_time), 0.0), 1e3));
     if (!predictor_on(c)) return;
     const double t = c->d.time, span = span_of(c);
@@ -99,6 +130,10 @@ void predictor_initialize(FmuInstance *c)
     V(xc1) = V(xc2) = V(xc3) = 0.0;             /* the correction is 0 at the start */
     delay_push(line(c, 0), t, V(a0) * V(xhat1) / V(g), span);
     for (int i = 0; i < 3; i++) delay_push(line(c, i + 1), t, c->d.v[XM_VR[i]], span);
+    if (plug_flow(c)) {             /* the start value: the told dead time at the start flow */
+        est(c)->V_hat = V(dead_time) * fmax(V(xhat1), 0.0) / 60.0;
+        pipe_start(pipe_of(c), t, V(xhat1), pipe_span(c));
+    }
 }
 
 double predictor_observer_input(const FmuInstance *c, double t, double u_now)
@@ -145,6 +180,7 @@ fmi2Status model_extra_create(FmuInstance *c)
     c->extra = e;
     if (!e) return fmi2Error;
     for (int i = 0; i < NLINES; i++) delay_init(&e->line[i], c->cb.allocateMemory, c->cb.freeMemory);
+    pipe_init(&e->pipe, c->cb.allocateMemory, c->cb.freeMemory);
     estimator_reset(&e->est, 0.0);
     return fmi2OK;
 }
@@ -152,6 +188,7 @@ fmi2Status model_extra_create(FmuInstance *c)
 void model_extra_reset(FmuInstance *c)
 {
     for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
+    pipe_clear(pipe_of(c));
     estimator_reset(est(c), 0.0);
 }
 
@@ -159,14 +196,15 @@ void model_extra_free(FmuInstance *c)
 {
     if (!c->extra) return;
     for (int i = 0; i < NLINES; i++) delay_free(line(c, i));
+    pipe_free(pipe_of(c));
     fmu_free(c, c->extra);
     c->extra = NULL;
 }
 
-/* layout: NLINES x (uint64 byte count, delay_write bytes), then the estimator's doubles */
+/* layout: NLINES x (uint64 byte count, delay_write bytes), the estimator's doubles, the pipe history */
 size_t model_extra_size(const FmuInstance *c)
 {
-    size_t n = sizeof(DelayEstimator);
+    size_t n = sizeof(DelayEstimator) + pipe_bytes(cpipe(c));
     for (int i = 0; i < NLINES; i++) n += sizeof(uint64_t) + delay_bytes(cline(c, i));
     return n;
 }
@@ -180,6 +218,7 @@ void model_extra_write(const FmuInstance *c, char *buf)
         buf += sizeof n + n;
     }
     memcpy(buf, cest(c), sizeof(DelayEstimator));
+    pipe_write(cpipe(c), buf + sizeof(DelayEstimator));
 }
 
 /* all four histories and the estimator are decoded first; the instance's are replaced only if every
@@ -204,15 +243,24 @@ fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
         at += (size_t)n;
     }
     DelayEstimator e;
-    if (!what && size - at != sizeof e) what = "of the wrong size";
+    const double latest = c->d.mode != FMU_ERROR ? c->d.time + 1e-9 * (1.0 + fabs(c->d.time)) : INFINITY;
+    PipeLine pipe;
+    pipe_init(&pipe, c->cb.allocateMemory, c->cb.freeMemory);
+    if (!what && size - at < sizeof e) what = "of the wrong size";
     if (!what) {
         memcpy(&e, buf + at, sizeof e);
-        if (!estimator_valid(&e, c->d.mode != FMU_ERROR ? c->d.time : INFINITY)) what = "with an invalid estimator";
+        at += sizeof e;
+        if (!estimator_valid(&e, latest)) what = "with an invalid estimator";
+        /* volume 0: the estimate may have grown past the history kept, which lookups clamp */
+        else if (pipe_read(&pipe, buf + at, size - at, 0.0, latest) != NULL) what = "with an invalid pipe history";
     }
     if (what) {
         for (int i = 0; i < NLINES; i++) delay_free(&probe[i]);
+        pipe_free(&pipe);
         return fmu_error(c, "FMU state: predictor history %s", what);
     }
+    pipe_free(pipe_of(c));
+    *pipe_of(c) = pipe;
     for (int i = 0; i < NLINES; i++) {
         delay_free(line(c, i));
         *line(c, i) = probe[i];
@@ -225,7 +273,8 @@ void observer_derivatives(const FmuInstance *c, double t, const double *x, doubl
 {
     const double u = hgo_input(c, u_law);
     hgo_derivatives(c, &x[XI_xhat1], predictor_observer_input(c, t, u), &dx[XI_xhat1]);
-    if (holding(c))                       /* nothing to learn while the response is in transit */
-        for (int i = 0; i < 4; i++) dx[XI_xhat1 + i] = 0.0;
+    const double rate = holding(c) ? 0.0 : transport_rate(c);   /* held: nothing to learn in transit */
+    if (rate != 1.0)
+        for (int i = 0; i < 4; i++) dx[XI_xhat1 + i] = rate == 0.0 ? 0.0 : rate * dx[XI_xhat1 + i];
     predictor_derivatives(c, t, x, u, d_hat, dx);
 }
