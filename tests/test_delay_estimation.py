@@ -52,6 +52,19 @@ def test_the_loop_with_the_estimate_is_the_loop_with_the_exact_delay(factor):
     assert np.max(np.abs(told["y"] - known["y"])) > 5.0 * np.max(np.abs(est["y"] - known["y"]))
 
 
+@pytest.mark.parametrize("factor, kb", [(0.7, 1.15), (1.3, 0.85), (1.0, 1.0)])
+def test_gain_estimate_finds_the_pump_gain_and_refines_the_delay(factor, kb):
+    """gain_estimation fits the high-passed measured flow to k times the high-passed model flow delayed by
+    each candidate L (least squares, noise-free): a K_b error of the plant is a pure gain error of eq. 15
+    (g and the static gain scale, the poles stay), so k_hat is the K_b factor and L_hat the plant's delay."""
+    L = factor * NOMINAL_DELAY
+    r = closed_loop("HgoSmcDsc", 10.0, H, plant_params={"dead_time": L, "K_b": kb * 0.011733041929739355},
+                    ctrl_params={**ESTIMATING, "gain_estimation": True}, record=("L_hat", "k_hat"))
+    assert abs(r["k_hat"][-1] - kb) <= 0.01 * kb       # measured: 0.2-0.8 % (the model's rounded a_i, g)
+    assert abs(r["L_hat"][-1] - L) <= 1e-3
+    assert np.all(r["k_hat"][r["time"] < L] == 1.0)
+
+
 def test_estimation_off_is_the_predictor_with_the_told_delay():
     """delay_estimation = false (the default) leaves the predictor as it was: L_hat reports dead_time and
     the run is bit-identical to one that does not mention the new parameters."""
@@ -103,6 +116,7 @@ def test_fmu_state_carries_the_estimator(t_state):
     ({"L_min": 3.0, "L_max": 2.0}, ["L_min", "L_max"]),
     ({"dead_time": 5.0}, ["dead_time", "[L_min, L_max]"]),
     ({"predictor": False}, ["delay_estimation", "predictor"]),
+    ({"delay_estimation": False, "gain_estimation": True}, ["gain_estimation", "delay_estimation"]),
 ])
 def test_bad_estimation_options_are_refused_at_initialization(params, words):
     ctrl = Fmu("HgoSmcDsc")

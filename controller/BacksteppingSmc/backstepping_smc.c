@@ -23,7 +23,7 @@ static Law control_law(const FmuInstance *c, double t, const double *x)
     l.x3bar = -l.z1 - V(c2) * l.z2 + dx2bar;
     l.z3 = xs[2] - l.x3bar;
     const double dx3bar = -(xs[1] - r.r1) - V(c2) * (xs[2] - dx2bar) + ddx2bar;
-    const double u = (-l.z2 - V(c3) * l.z3 - hgo_f(c, xs) + dx3bar - V(eta) * smc_switching(c, l.z3)) / V(g)
+    const double u = (-l.z2 - V(c3) * l.z3 - hgo_f(c, xs) + dx3bar - V(eta) * smc_switching(c, l.z3)) / model_gain(c)
                      - l.d_hat;                               /* eso: cancel the estimated input disturbance */
     l.u = control_limit(c, u);
     return l;

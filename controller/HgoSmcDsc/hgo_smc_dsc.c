@@ -20,7 +20,7 @@ static Law control_law(const FmuInstance *c, double t, const double *x)
     l.x3bar = -V(c2) * l.z2 + l.dx2d;                         /* eq. 30 */
     l.dx3d = (l.x3bar - x[XI_x3d]) / V(tau3);                 /* eq. 31 */
     l.z3 = xs[2] - x[XI_x3d];                                 /* eq. 33 */
-    l.u_law = (-V(c3) * l.z3 - hgo_f(c, xs) + l.dx3d - V(eta) * smc_switching(c, l.z3)) / V(g)   /* eq. 35 */
+    l.u_law = (-V(c3) * l.z3 - hgo_f(c, xs) + l.dx3d - V(eta) * smc_switching(c, l.z3)) / model_gain(c)   /* eq. 35 */
               - l.d_hat;                                      /* eso: cancel the estimated input disturbance */
     l.u = control_limit(c, l.u_law);
     return l;

@@ -31,6 +31,9 @@ double hgo_input(const FmuInstance *c, double u_now);
 void hgo_estimates(const FmuInstance *c, const double *xhat, double *xs);
 /* nominal f(x) of eq. 16 */
 double hgo_f(const FmuInstance *c, const double *x);
+/* the input gain g of eq. 16 the observer, the predictor's model and the law use: g, or with gain_estimation
+ * g times the online estimate k_hat (predictor.c) */
+double model_gain(const FmuInstance *c);
 
 /* ---- reference (reference.c) ---- */
 Reference reference_get(const FmuInstance *c, const double *x);

@@ -114,7 +114,11 @@
     OUT(L_hat, "s", "Dead time the predictor uses: the estimate with delay_estimation, else dead_time", NULL) \
     IP(delay_model, 0, 0, 1, "What the estimate is of: 0 a dead time (L fixed), 1 a plug-flow pipe (its volume " \
        "V fixed, L(t) from the model flow: integral over [t - L, t] of xm1 / 60 = V); with delay_estimation") \
-    OUT(V_hat, "L", "Estimated pipe volume (delay_model = 1; else 0)", NULL)
+    OUT(V_hat, "L", "Estimated pipe volume (delay_model = 1; else 0)", NULL) \
+    BP(gain_estimation, 0, "With delay_estimation: also measure the input gain from the first response (least " \
+       "squares of the measured against the delayed model flow over gain_window) and use g k_hat") \
+    P(gain_window, 0.5, 1e-3, 1e3, "s", "Time after the response arrived over which the gain is measured") \
+    OUT(k_hat, "1", "Estimated input gain factor: the model uses g k_hat (1 without gain_estimation)", NULL)
 
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

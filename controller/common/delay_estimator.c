@@ -31,6 +31,8 @@ bool estimator_on(const FmuInstance *c) { return V(delay_estimation) != 0.0; }
 
 fmi2Status estimator_check(FmuInstance *c)
 {
+    if (V(gain_estimation) != 0.0 && !estimator_on(c))
+        return fmu_error(c, "gain_estimation needs delay_estimation = true (the gain is measured on the first response)");
     if (!estimator_on(c)) return fmi2OK;
     fmi2Status st = fmi2OK;
     if (V(predictor) == 0.0) st = fmu_error(c, "delay_estimation needs predictor = true");
@@ -48,6 +50,7 @@ void estimator_reset(DelayEstimator *e, double L0)
     e->phase = EST_IDLE;
     e->L_hat = L0;
     e->sign = 1.0;
+    e->k_hat = 1.0;
 }
 
 bool estimator_holds(const DelayEstimator *e) { return e->phase == EST_WAITING; }
@@ -59,13 +62,21 @@ static double crossing(double t0, double t1, double a, double b, double level)
 }
 
 static void place_observer(FmuInstance *c, const DelayEstimator *e, double t,
-                           double (*history)(const FmuInstance *, int, double))
+                           const Transport *tr)
 {
-    for (int i = 0; i < 3; i++) c->d.v[XHAT_VR[i]] = history(c, i, t - e->L_hat) + e->corr[i];
+    for (int i = 0; i < 3; i++) c->d.v[XHAT_VR[i]] = tr->history(c, i, t - e->L_hat) + e->corr[i];
 }
 
-void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double),
-                      const Transport *tr)
+/* the response has arrived: learn the gain next, or wait for rest */
+static void responded(DelayEstimator *e, double t, bool learn)
+{
+    e->phase = learn ? EST_LEARNING : EST_SETTLING;
+    e->t_detect = e->t_quiet = t;
+    e->s_yy = 0.0;
+    for (int i = 0; i < EST_CANDIDATES; i++) e->s_ym[i] = e->s_mm[i] = 0.0;
+}
+
+void estimator_sample(FmuInstance *c, DelayEstimator *e, const Transport *tr)
 {
     const double t = c->d.time, y = V(y), xm1 = V(xm1), level = V(delay_threshold);
     if (e->sampled != 0.0 && t <= e->t_last) return;                  /* this sample was taken */
@@ -86,8 +97,10 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const
         if (fabs(m) >= level) {                                       /* the model moved: time it */
             e->sign = m > 0.0 ? 1.0 : -1.0;
             e->t_model = crossing(e->t_last, t, e->sign * e->m_prev, e->sign * m, level);
-            for (int i = 0; i < 3; i++) e->corr[i] = c->d.v[XHAT_VR[i]] - history(c, i, t - e->L_hat);
+            for (int i = 0; i < 3; i++) e->corr[i] = c->d.v[XHAT_VR[i]] - tr->history(c, i, t - e->L_hat);
             if (tr->volume) e->W_model = tr->w_now - tr->q_now * (t - e->t_model) / 60.0;
+            e->m_rest = e->lp_m;                /* the model's level at rest (for the gain rescaling) */
+            e->d_rest = V(xhat4);
             e->pending = 0.0;
             e->phase = EST_WAITING;
         }
@@ -102,9 +115,8 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const
                 } else {
                     e->L_hat = clamp(e->t_pending - e->t_model, V(L_min), V(L_max));
                 }
-                place_observer(c, e, t, history);
-                e->phase = EST_SETTLING;
-                e->t_quiet = t;
+                place_observer(c, e, t, tr);
+                responded(e, t, V(gain_estimation) != 0.0);
                 break;
             }
             e->pending = 0.0;                                         /* a noise sample: wait on */
@@ -113,9 +125,45 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const
             const double t_y = crossing(e->t_last, t, sr_prev, sr, level);
             if (t_y >= e->t_model + V(L_min)) { e->pending = 1.0; e->t_pending = t_y; }
         } else if (t > e->t_model + V(L_max) + 2.0 * dt) {             /* no response: keep the estimate */
-            place_observer(c, e, t, history);
-            e->phase = EST_SETTLING;
-            e->t_quiet = t;
+            place_observer(c, e, t, tr);
+            responded(e, t, false);
+        }
+        break;
+    }
+    case EST_LEARNING: {        /* hp y(t) ~ rho hp xm1(t - L): least squares in rho for each candidate L (a gain */
+        e->s_yy += r * r;     /* error also shifts the level crossing); both high-passed, so no rest level enters */
+        for (int i = 0; i < EST_CANDIDATES; i++) {
+            const double past = t - e->L_hat - (i - EST_HALF) * EST_DL;
+            const double dm = tr->history(c, 0, past) - tr->history(c, 3, past), dy = r;
+            e->s_ym[i] += dy * dm;
+            e->s_mm[i] += dm * dm;
+        }
+        if (t - e->t_detect >= V(gain_window)) {
+            int best = -1;
+            double res[EST_CANDIDATES];
+            for (int i = 0; i < EST_CANDIDATES; i++) {
+                res[i] = e->s_mm[i] > 0.0 ? e->s_yy - e->s_ym[i] * e->s_ym[i] / e->s_mm[i] : INFINITY;
+                if (res[i] < INFINITY && (best < 0 || res[i] < res[best])) best = i;
+            }
+            if (best >= 0) {
+                double shift = best - EST_HALF;               /* parabola through the best and its neighbours */
+                if (best > 0 && best < EST_CANDIDATES - 1) {
+                    const double den = res[best - 1] - 2.0 * res[best] + res[best + 1];
+                    if (den > 0.0) shift += clamp(0.5 * (res[best - 1] - res[best + 1]) / den, -0.5, 0.5);
+                }
+                const double L = clamp(e->L_hat + shift * EST_DL, V(L_min), V(L_max));
+                if (tr->volume) e->V_hat = fmax(e->V_hat + tr->q_now * (L - e->L_hat) / 60.0, 0.0);
+                e->L_hat = L;
+                const double k = clamp(e->k_hat * e->s_ym[best] / e->s_mm[best], 0.5, 2.0), rho = k / e->k_hat;
+                tr->rescale(c, rho, e->m_rest);    /* the model's response so far, as the plant's gain makes it */
+                e->lp_m = e->m_rest + rho * (e->lp_m - e->m_rest);
+                /* the disturbance estimate at rest in the units of the new gain: at rest the model holds
+                 * g (u + d) = a0 m_rest, and g (u + d) = g rho (u + d') gives d' = d + (a0 m_rest / g)(1/rho - 1) */
+                V(xhat4) = e->d_rest + V(a0) * e->m_rest / model_gain(c) * (1.0 / rho - 1.0);
+                e->k_hat = k;
+                place_observer(c, e, t, tr);
+            }
+            responded(e, t, false);
         }
         break;
     }
@@ -134,8 +182,10 @@ bool estimator_valid(const DelayEstimator *e, double t_state)
     for (size_t i = 0; i < ESTIMATOR_FIELDS; i++)
         if (!isfinite(f[i])) return false;
     /* compared as doubles: a corrupted state may hold any finite value, which (int) cannot take */
-    const bool phase = e->phase == EST_IDLE || e->phase == EST_WAITING || e->phase == EST_SETTLING;
+    const bool phase = e->phase == EST_IDLE || e->phase == EST_WAITING || e->phase == EST_SETTLING ||
+                       e->phase == EST_LEARNING;
     return phase && (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
            fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 && e->V_hat >= 0.0 &&
+           e->k_hat >= 0.5 && e->k_hat <= 2.0 &&
            (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
 }

@@ -6,7 +6,10 @@
 
 #include "controller.h"
 
-enum { EST_IDLE = 0, EST_WAITING = 1, EST_SETTLING = 2 };
+enum { EST_IDLE = 0, EST_WAITING = 1, EST_SETTLING = 2, EST_LEARNING = 3 };
+/* gain_estimation refines the delay jointly: candidate delays L_hat + (i - EST_HALF) EST_DL, i < EST_CANDIDATES */
+enum { EST_HALF = 10, EST_CANDIDATES = 2 * EST_HALF + 1 };
+#define EST_DL 0.01
 
 typedef struct {
     double phase;         /* EST_*: at rest / a model move is in transit / waiting for rest again */
@@ -23,14 +26,22 @@ typedef struct {
     double corr[3];       /* the correction xhat - xm(t - L_hat) when the model moved */
     double V_hat;         /* delay_model 1: the estimated pipe volume */
     double W_model;       /* delay_model 1: the model's pumped volume when the model moved */
+    double k_hat;         /* gain_estimation: the input gain factor the model uses (g k_hat) */
+    double t_detect;      /* when the response was confirmed (EST_LEARNING runs gain_window from there) */
+    double m_rest, d_rest;/* the model flow (its low-pass) and xhat4 when the move was timed */
+    double s_yy;          /* least-squares sums of the measured against the delayed model deviation, */
+    double s_ym[EST_CANDIDATES], s_mm[EST_CANDIDATES];   /* per candidate delay */
 } DelayEstimator;
 
-/* delay_model 1 (plug flow): the model's pumped volume now, its flow now, and the delay L(t) a pipe of a
- * given volume gives (clamped to [L_min, L_max]) */
+/* what the estimator needs of the predictor: delay_model 1 (plug flow): the model's pumped volume now, its
+ * flow now, and the delay L(t) a pipe of a given volume gives (clamped to [L_min, L_max]); the model
+ * history xm_{i+1}(t); gain_estimation: scale the model's deviation from rest (state and history) by rho */
 typedef struct {
     bool volume;
     double w_now, q_now;
     double (*delay_for)(const FmuInstance *c, double volume);
+    double (*history)(const FmuInstance *c, int i, double t);
+    void (*rescale)(FmuInstance *c, double rho, double m_rest);
 } Transport;
 
 #define ESTIMATOR_FIELDS (sizeof(DelayEstimator) / sizeof(double))
@@ -41,10 +52,8 @@ fmi2Status estimator_check(FmuInstance *c);
 void estimator_reset(DelayEstimator *e, double L0);
 /* the observer and the correction are held while a move is in transit (nothing to learn yet) */
 bool estimator_holds(const DelayEstimator *e);
-/* the sample at a communication point (MODEL_HAS_SAMPLE); `history(i, t)` is the predictor's model
- * state xm_{i+1} at time t, used to bring the observer to the estimated delay */
-void estimator_sample(FmuInstance *c, DelayEstimator *e, double (*history)(const FmuInstance *, int, double),
-                      const Transport *tr);
+/* the sample at a communication point (MODEL_HAS_SAMPLE) */
+void estimator_sample(FmuInstance *c, DelayEstimator *e, const Transport *tr);
 /* a deserialized estimator is acceptable (ranges, phase, nothing after the state's time) */
 bool estimator_valid(const DelayEstimator *e, double t_state);
 

@@ -61,7 +61,7 @@ void hgo_derivatives(const FmuInstance *c, const double *xhat, double u, double 
     if (V(eso) == 0.0) {                                   /* eq. 18 with eq. 21's gains */
         dxhat[0] = xhat[1] + k1 * e;
         dxhat[1] = xhat[2] + k2 * e;
-        dxhat[2] = hgo_f(c, xhat) + V(g) * u + k3 * e;     /* F^(xhat, u) = f(xhat) + g u */
+        dxhat[2] = hgo_f(c, xhat) + model_gain(c) * u + k3 * e;     /* F^(xhat, u) = f(xhat) + g u */
         dxhat[3] = 0.0;
         return;
     }
@@ -69,8 +69,8 @@ void hgo_derivatives(const FmuInstance *c, const double *xhat, double u, double 
     const double h4 = V(alpha4) / (eps * eps * eps * eps);
     dxhat[0] = xhat[1] + h1 * e;
     dxhat[1] = xhat[2] + h2 * e;
-    dxhat[2] = hgo_f(c, xhat) + V(g) * (u + xhat[3]) + h3 * e;
-    dxhat[3] = h4 * e / V(g);
+    dxhat[2] = hgo_f(c, xhat) + model_gain(c) * (u + xhat[3]) + h3 * e;
+    dxhat[3] = h4 * e / model_gain(c);
 }
 
 double hgo_input(const FmuInstance *c, double u_now)

@@ -23,7 +23,7 @@
 #include "delay_estimator.h"
 #include "pipe.h"
 
-enum { NLINES = 4 };                        /* u, xm1, xm2, xm3 */
+enum { NLINES = 5 };         /* u, xm1, xm2, xm3, and the estimator's low-pass of xm1 (at samples) */
 /* pipe: with delay_model = 1, the model flow's plug-flow history (fmu-src/fmi/pipe.h, as the plant) */
 typedef struct { DelayLine line[NLINES]; DelayEstimator est; PipeLine pipe; } PredictorExtra;
 
@@ -70,10 +70,31 @@ fmi2Status predictor_check(FmuInstance *c)
     return estimator_check(c);
 }
 
+static bool gain_on(const FmuInstance *c) { return predictor_on(c) && estimator_on(c) && V(gain_estimation) != 0.0; }
+
+double model_gain(const FmuInstance *c) { return gain_on(c) ? V(g) * cest(c)->k_hat : V(g); }
+
 void predictor_outputs(FmuInstance *c)
 {
     V(L_hat) = delay_used(c);
     V(V_hat) = plug_flow(c) ? cest(c)->V_hat : 0.0;
+    V(k_hat) = gain_on(c) ? cest(c)->k_hat : 1.0;
+}
+
+/* gain estimate rho times the model's: its deviation from rest (xm1 - m_rest, xm2, xm3; at rest xm2 = xm3 = 0),
+ * now and in the history, is what the same inputs give with the gain rho g (the model is linear in g u) */
+static void rescale(FmuInstance *c, double rho, double m_rest)
+{
+    static const int XM[3] = { VR_xm1, VR_xm2, VR_xm3 };
+    for (int i = 0; i < 4; i++) {                    /* xm1..3 and the low-pass of xm1 */
+        const double rest = i == 0 || i == 3 ? m_rest : 0.0;
+        if (i < 3) c->d.v[XM[i]] = rest + rho * (c->d.v[XM[i]] - rest);
+        DelayLine *d = line(c, i + 1);
+        for (size_t k = 0; k < d->n; k++) {
+            double *y = &d->y[(d->head + k) % d->cap];
+            *y = rest + rho * (*y - rest);
+        }
+    }
 }
 
 static double model_history(const FmuInstance *c, int i, double t) { return delay_value(cline(c, i + 1), t); }
@@ -84,9 +105,12 @@ fmi2Status model_sample(FmuInstance *c)
     if (!(predictor_on(c) && estimator_on(c))) return fmi2OK;
     const bool volume = plug_flow(c);
     const Transport tr = { volume, volume && cpipe(c)->flow.n ? delay_last_time(&cpipe(c)->flow) : 0.0, V(xm1),
-                           delay_for };
+                           delay_for, model_history, rescale };
     if (volume && !estimator_holds(est(c))) est(c)->L_hat = delay_for(c, est(c)->V_hat);   /* L(t) of the pipe */
-    estimator_sample(c, est(c), model_history, &tr);
+    estimator_sample(c, est(c), &tr);
+    if (V(gain_estimation) != 0.0 &&                  /* the high-passed model flow at past times */
+        !delay_push(line(c, 4), c->d.time, est(c)->lp_m, span_of(c)))
+        return fmu_error(c, "predictor: history out of memory at t = %g", c->d.time);
     return fmi2OK;
 }
 
@@ -164,7 +188,7 @@ void predictor_derivatives(const FmuInstance *c, double t, const double *x, doub
     if (!predictor_on(c)) return;
     dx[XI_xm1] = x[XI_xm2];
     dx[XI_xm2] = x[XI_xm3];
-    dx[XI_xm3] = hgo_f(c, &x[XI_xm1]) + V(g) * (u + d_hat);
+    dx[XI_xm3] = hgo_f(c, &x[XI_xm1]) + model_gain(c) * (u + d_hat);
     if (V(pred_tf) > 0.0 && !holding(c)) {
         double xs[4], corr[3];
         hgo_estimates(c, &x[XI_xhat1], xs);
