@@ -83,6 +83,17 @@ def cleanup() -> None:
         u.cleanup()
 
 
+def initialized_controller(model: str, params: dict, y: float, yd: float, name: str = "controller") -> "Fmu":
+    """A controller FMU instance through initialization at t = 0 with `params` and the inputs y, yd."""
+    ctrl = Fmu(model, name=name)
+    ctrl.fmu.setupExperiment(startTime=0.0)
+    ctrl.set(**params)
+    ctrl.fmu.enterInitializationMode()
+    ctrl.set(y=y, yd=yd)
+    ctrl.fmu.exitInitializationMode()
+    return ctrl
+
+
 def closed_loop(controller: str, stop: float, h: float, yd=lambda t: 10.0, plant_params: dict | None = None,
                 ctrl_params: dict | None = None, record: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Minimal sampled-data loop: at t_n the controller reads y_meas(t_n) and yd(t_n), its u(t_n) is held
@@ -91,12 +102,7 @@ def closed_loop(controller: str, stop: float, h: float, yd=lambda t: 10.0, plant
     Returns time, y, u, the plant's x2, x3 and the controller outputs named in `record`.
     """
     plant = Fmu("GlueDosingPlant", name="plant").init(**(plant_params or {}))
-    ctrl = Fmu(controller, name="controller")
-    ctrl.fmu.setupExperiment(startTime=0.0)
-    ctrl.set(**(ctrl_params or {}))
-    ctrl.fmu.enterInitializationMode()
-    ctrl.set(y=plant.get("y_meas"), yd=yd(0.0))
-    ctrl.fmu.exitInitializationMode()
+    ctrl = initialized_controller(controller, ctrl_params or {}, plant.get("y_meas"), yd(0.0))
     n = int(round(stop / h))
     out = {k: np.empty(n + 1) for k in ("y", "u", "x2", "x3", *record)}
     p_vr = [plant.vr(k) for k in ("y", "x2", "x3", "y_meas")]

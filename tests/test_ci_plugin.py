@@ -81,14 +81,15 @@ def test_xdist_runs_the_items(project):
 
 
 def test_shipped_scenarios_are_collected_one_item_per_check():
-    """`pytest scenarios/` (what make test runs) collects the six scenarios with claims, one item per check."""
+    """`pytest scenarios/` (what make test runs) collects the seven scenarios with claims, one item per check."""
     p = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:xdist", "scenarios"],
                        cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, p.stdout + p.stderr
     ids = [ln for ln in p.stdout.splitlines() if "::" in ln]
     files = {i.split("::")[0] for i in ids}
     assert files == {f"scenarios/{s}.toml" for s in ("paper_step", "paper_square", "compare_controllers",
-                                                     "practical_10ms", "robust_10ms", "dead_time_10ms")}
+                                                     "practical_10ms", "robust_10ms", "dead_time_10ms",
+                                                     "transport_delay")}
     assert "scenarios/paper_step.toml::paper_step::settling_time" in ids
     assert "scenarios/practical_10ms.toml::HgoSmcDsc_practical::reference.plant.y" in ids
     assert "scenarios/compare_controllers.toml::Pid::overshoot" in ids

@@ -9,7 +9,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from fmuutil import ROOT, Fmu, closed_loop
+from fmuutil import ROOT, Fmu, closed_loop, initialized_controller
 from test_fmi_layer import expect_error
 from test_robust_control import PREDICTED, _metrics
 
@@ -92,12 +92,7 @@ def test_fmu_state_carries_the_estimator(t_state):
     """A state taken while the response is in transit (observer held) or after the estimate was made,
     restored into a fresh instance, continues bit-identically, estimate included."""
     plant = Fmu("GlueDosingPlant", name="plant").init(dead_time=3.2, disturbance=1)
-    ctrl = Fmu("HgoSmcDsc", name="controller")
-    ctrl.fmu.setupExperiment(startTime=0.0)
-    ctrl.set(**ESTIMATING)
-    ctrl.fmu.enterInitializationMode()
-    ctrl.set(y=0.0, yd=10.0)
-    ctrl.fmu.exitInitializationMode()
+    ctrl = initialized_controller("HgoSmcDsc", ESTIMATING, 0.0, 10.0)
     n0 = int(round(t_state / H))
     _step(ctrl, plant, 0.0, n0)
     p_state = plant.fmu.getFMUstate()
@@ -213,12 +208,7 @@ def test_plug_flow_state_round_trip_continues_bit_identically():
                    "motor_speed": 852.2938944463608, "x1": 10.0}
     params = {**ESTIMATING, "delay_model": 1, "L_max": 8.0, "xhat1": 10.0, "ref1": 10.0}
     plant = Fmu("GlueDosingPlant", name="plant").init(**plant_start)
-    ctrl = Fmu("HgoSmcDsc", name="controller")
-    ctrl.fmu.setupExperiment(startTime=0.0)
-    ctrl.set(**params)
-    ctrl.fmu.enterInitializationMode()
-    ctrl.set(y=10.0, yd=15.0)
-    ctrl.fmu.exitInitializationMode()
+    ctrl = initialized_controller("HgoSmcDsc", params, 10.0, 15.0)
     _step(ctrl, plant, 0.0, 300, yd=15.0)
     p_state = plant.fmu.getFMUstate()
     blob = ctrl.fmu.serializeFMUstate(ctrl.fmu.getFMUstate())

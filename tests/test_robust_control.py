@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from fmuutil import Fmu, closed_loop
+from fmuutil import Fmu, closed_loop, initialized_controller
 from harness.results.metrics import step_metrics
 from harness_util import cli, cli_module, write
 from test_fmi_layer import expect_error
@@ -164,12 +164,7 @@ def test_snapshot_round_trip_includes_the_predictor_history():
     dead, h = 2.65, 1e-2
     params = {**PREDICTED, "predictor": True, "dead_time": dead}
     plant = Fmu("GlueDosingPlant", name="plant").init(dead_time=dead, disturbance=1)
-    ctrl = Fmu("HgoSmcDsc", name="controller")
-    ctrl.fmu.setupExperiment(startTime=0.0)
-    ctrl.set(**params)
-    ctrl.fmu.enterInitializationMode()
-    ctrl.set(y=0.0, yd=10.0)
-    ctrl.fmu.exitInitializationMode()
+    ctrl = initialized_controller("HgoSmcDsc", params, 0.0, 10.0)
     _run(ctrl, plant, 0.0, 400, h)
     p_state, c_state = plant.fmu.getFMUstate(), ctrl.fmu.getFMUstate()
     blob = ctrl.fmu.serializeFMUstate(c_state)
