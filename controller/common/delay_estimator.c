@@ -20,7 +20,15 @@
  * placed on the model's delayed state plus the held correction, xhat = xm(t - L_hat) + corr, so the law's
  * prediction xm(t) + xhat - xm(t - L_hat) is continuous. Without a response by t_model + L_max the old
  * estimate is kept. The next move is timed once the model has been quiet (|hp xm1| < level / 2) for
- * delay_rest: the estimate is held while the loop is at rest and between moves. */
+ * delay_rest: the estimate is held while the loop is at rest and between moves.
+ *
+ * delay_model = 1 (plug flow): what is fixed is the pipe's volume, not L. The glue at the meter when the
+ * measured flow crosses left the pump when the model flow crossed, so V_hat is the model's pumped volume
+ * between the two crossings, and the predictor's L(t) follows its model flow through that volume.
+ * gain_estimation (EST_LEARNING, gain_window after the response): the high-passed measured flow is fitted to
+ * rho times the high-passed model flow delayed by each of EST_CANDIDATES delays around L_hat (a gain error
+ * also moves the level crossing, so the two are fitted together); the best pair sets L_hat and k_hat, and the
+ * model's response so far is rescaled to the measured gain (predictor.c). */
 #include <math.h>
 #include "delay_estimator.h"
 
@@ -134,8 +142,8 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, const Transport *tr)
         e->s_yy += r * r;     /* error also shifts the level crossing); both high-passed, so no rest level enters */
         for (int i = 0; i < EST_CANDIDATES; i++) {
             const double past = t - e->L_hat - (i - EST_HALF) * EST_DL;
-            const double dm = tr->history(c, 0, past) - tr->history(c, 3, past), dy = r;
-            e->s_ym[i] += dy * dm;
+            const double dm = tr->history(c, 0, past) - tr->history(c, 3, past);
+            e->s_ym[i] += r * dm;
             e->s_mm[i] += dm * dm;
         }
         if (t - e->t_detect >= V(gain_window)) {
