@@ -65,6 +65,21 @@ def test_gain_estimate_finds_the_pump_gain_and_refines_the_delay(factor, kb):
     assert np.all(r["k_hat"][r["time"] < L] == 1.0)
 
 
+def test_path_is_cautious_until_the_gain_is_measured():
+    """traj_caution bounds the path's input to traj_caution x traj_u_max while the gain is unknown (before the
+    response and during gain_window); the bound is reached, so the caution is what limits the path."""
+    L, bound = 2.65, 150.0
+    params = {**ESTIMATING, "gain_estimation": True, "traj_caution": 0.5, "traj_u_max": bound}
+    r = closed_loop("HgoSmcDsc", 10.0, H, plant_params={"dead_time": L}, ctrl_params=params,
+                    record=("u_ref", "k_hat"))
+    early = r["time"] < L
+    assert np.max(np.abs(r["u_ref"][early])) <= 0.5 * bound + 1e-9
+    assert np.max(np.abs(r["u_ref"][early])) >= 0.5 * bound - 1e-6
+    free = closed_loop("HgoSmcDsc", 10.0, H, plant_params={"dead_time": L}, ctrl_params={**params, "traj_caution": 1.0},
+                       record=("u_ref",))
+    assert np.max(np.abs(free["u_ref"][early])) > 0.9 * bound
+
+
 def test_estimation_off_is_the_predictor_with_the_told_delay():
     """delay_estimation = false (the default) leaves the predictor as it was: L_hat reports dead_time and
     the run is bit-identical to one that does not mention the new parameters."""

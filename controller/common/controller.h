@@ -36,6 +36,9 @@ double hgo_f(const FmuInstance *c, const double *x);
 double model_gain(const FmuInstance *c);
 
 /* ---- reference (reference.c) ---- */
+/* the path's input bound: traj_u_max, times traj_caution from rest until the move's gain is measured
+ * (gain_estimation; predictor.c) */
+double trajectory_bound(const FmuInstance *c);
 Reference reference_get(const FmuInstance *c, const double *x);
 void reference_derivatives(const FmuInstance *c, const double *x, double *dx);
 void reference_initialize(FmuInstance *c);

@@ -118,6 +118,8 @@
     BP(gain_estimation, 0, "With delay_estimation: also measure the input gain from the first response (least " \
        "squares of the measured against the delayed model flow over gain_window) and use g k_hat") \
     P(gain_window, 0.5, 1e-3, 1e3, "s", "Time after the response arrived over which the gain is measured") \
+    P(traj_caution, 1.0, 1e-3, 1.0, "1", "With gain_estimation and trajectory: the path's input bound is " \
+      "traj_caution traj_u_max from rest until the move's gain is measured (a gain error acts open loop until then)") \
     OUT(k_hat, "1", "Estimated input gain factor: the model uses g k_hat (1 without gain_estimation)", NULL)
 
 /* everything the two sliding-mode controllers share */

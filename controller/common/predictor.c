@@ -74,6 +74,12 @@ static bool gain_on(const FmuInstance *c) { return predictor_on(c) && estimator_
 
 double model_gain(const FmuInstance *c) { return gain_on(c) ? V(g) * cest(c)->k_hat : V(g); }
 
+double trajectory_bound(const FmuInstance *c)
+{
+    /* cautious from rest until the move's gain is measured; the full bound once it is (EST_SETTLING) */
+    return V(traj_u_max) * (gain_on(c) && cest(c)->phase != EST_SETTLING ? V(traj_caution) : 1.0);
+}
+
 void predictor_outputs(FmuInstance *c)
 {
     V(L_hat) = delay_used(c);
@@ -85,10 +91,15 @@ void predictor_outputs(FmuInstance *c)
  * now and in the history, is what the same inputs give with the gain rho g (the model is linear in g u) */
 static void rescale(FmuInstance *c, double rho, double m_rest)
 {
-    static const int XM[3] = { VR_xm1, VR_xm2, VR_xm3 };
+    static const int XM[3] = { VR_xm1, VR_xm2, VR_xm3 }, REF[3] = { VR_ref1, VR_ref2, VR_ref3 };
     for (int i = 0; i < 4; i++) {                    /* xm1..3 and the low-pass of xm1 */
         const double rest = i == 0 || i == 3 ? m_rest : 0.0;
-        if (i < 3) c->d.v[XM[i]] = rest + rho * (c->d.v[XM[i]] - rest);
+        if (i < 3) {
+            const double shift = (rho - 1.0) * (c->d.v[XM[i]] - rest);
+            c->d.v[XM[i]] += shift;
+            /* a path moves with the model: the tracking errors stay, the path goes on from where the plant is */
+            if (V(trajectory) != 0.0) c->d.v[REF[i]] += shift;
+        }
         DelayLine *d = line(c, i + 1);
         for (size_t k = 0; k < d->n; k++) {
             double *y = &d->y[(d->head + k) % d->cap];

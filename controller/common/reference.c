@@ -19,7 +19,8 @@ static Reference trajectory_get(const FmuInstance *c, const double *x)
     r.r1 = x[XI_ref2];
     r.r2 = x[XI_ref3];
     const double k1 = (w * w * w - V(a0)) / g, k2 = (3.0 * w * w - V(a1)) / g, k3 = (3.0 * w - V(a2)) / g;
-    r.u = clamp(V(a0) * yd / g + k1 * (yd - r.r) - k2 * r.r1 - k3 * r.r2, -V(traj_u_max), V(traj_u_max));
+    const double bound = trajectory_bound(c);
+    r.u = clamp(V(a0) * yd / g + k1 * (yd - r.r) - k2 * r.r1 - k3 * r.r2, -bound, bound);
     r.r3 = hgo_f(c, &x[XI_ref1]) + g * r.u;
     return r;
 }

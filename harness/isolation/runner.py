@@ -148,6 +148,9 @@ class Runner:
                        f"{timeout:g} s", where) from None
         except BrokenPipeError:
             ok, reply = False, None
+        except KeyboardInterrupt:         # Ctrl-C in the parent: the child's job is abandoned, so end it now
+            self._kill()
+            raise
         if not ok:
             where = record.describe(self.shared, _calls())
             signal = record.signal_name(self.proc.wait())
