@@ -65,14 +65,22 @@ def _send(fd: int, obj: Any) -> None:
         data = data[os.write(fd, data):]
 
 
+_POLL = 0.2                               # s: longest a pending signal waits in _read_exact
+
+
 def _read_exact(fd: int, n: int, deadline: float | None) -> bytes | None:
     """n bytes from fd; None at end of file (the other side is gone); TimeoutError past the deadline."""
     chunks, got = [], 0
     while got < n:
-        if deadline is not None:
-            left = deadline - time.monotonic()
-            if left <= 0 or not select.select([fd], [], [], left)[0]:
+        # wait in slices: a signal (Ctrl-C) that the kernel hands to another thread of this process (numpy's
+        # BLAS threads block none) interrupts no system call of the main thread, so it must come back to
+        # Python now and then to run the handler
+        while True:
+            left = _POLL if deadline is None else min(_POLL, deadline - time.monotonic())
+            if left <= 0:
                 raise TimeoutError
+            if select.select([fd], [], [], left)[0]:
+                break
         chunk = os.read(fd, min(n - got, 1 << 20))
         if not chunk:
             return None
@@ -125,6 +133,9 @@ class Runner:
             ok, _ = _receive(self.from_child, time.monotonic() + START_TIMEOUT)
         except TimeoutError:
             ok = False
+        except KeyboardInterrupt:         # Ctrl-C while the child starts: it must not run on without us
+            self._kill()
+            raise
         if not ok:
             code = self.proc.poll()
             self._kill()
