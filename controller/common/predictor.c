@@ -43,6 +43,8 @@ static double span_of(const FmuInstance *c)
     return (estimator_on(c) ? fmax(V(dead_time), V(L_max)) : V(dead_time)) + 2.0 * V(solver_step);
 }
 
+static const int XM_VR[3] = { VR_xm1, VR_xm2, VR_xm3 };
+
 static bool holding(const FmuInstance *c) { return predictor_on(c) && estimator_holds(cest(c)); }
 
 static PipeLine *pipe_of(FmuInstance *c) { return &((PredictorExtra *)c->extra)->pipe; }
@@ -91,20 +93,16 @@ void predictor_outputs(FmuInstance *c)
  * now and in the history, is what the same inputs give with the gain rho g (the model is linear in g u) */
 static void rescale(FmuInstance *c, double rho, double m_rest)
 {
-    static const int XM[3] = { VR_xm1, VR_xm2, VR_xm3 }, REF[3] = { VR_ref1, VR_ref2, VR_ref3 };
+    static const int REF[3] = { VR_ref1, VR_ref2, VR_ref3 };
     for (int i = 0; i < 4; i++) {                    /* xm1..3 and the low-pass of xm1 */
         const double rest = i == 0 || i == 3 ? m_rest : 0.0;
         if (i < 3) {
-            const double shift = (rho - 1.0) * (c->d.v[XM[i]] - rest);
-            c->d.v[XM[i]] += shift;
+            const double shift = (rho - 1.0) * (c->d.v[XM_VR[i]] - rest);
+            c->d.v[XM_VR[i]] += shift;
             /* a path moves with the model: the tracking errors stay, the path goes on from where the plant is */
             if (V(trajectory) != 0.0) c->d.v[REF[i]] += shift;
         }
-        DelayLine *d = line(c, i + 1);
-        for (size_t k = 0; k < d->n; k++) {
-            double *y = &d->y[(d->head + k) % d->cap];
-            *y = rest + rho * (*y - rest);
-        }
+        delay_scale(line(c, i + 1), rest, rho);
     }
 }
 
@@ -125,7 +123,6 @@ fmi2Status model_sample(FmuInstance *c)
     return fmi2OK;
 }
 
-static const int XM_VR[3] = { VR_xm1, VR_xm2, VR_xm3 };
 typedef char predictor_states_are_consecutive[(XI_xm2 == XI_xm1 + 1 && XI_xm3 == XI_xm1 + 2 &&
                                                XI_xc2 == XI_xc1 + 1 && XI_xc3 == XI_xc1 + 2) ? 1 : -1];
 

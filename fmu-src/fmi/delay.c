@@ -74,6 +74,11 @@ double delay_value(const DelayLine *d, double t)
     return d->y[AT(d, lo)] + w * (d->y[AT(d, hi)] - d->y[AT(d, lo)]);
 }
 
+void delay_scale(DelayLine *d, double rest, double factor)
+{
+    for (size_t i = 0; i < d->n; i++) d->y[AT(d, i)] = rest + factor * (d->y[AT(d, i)] - rest);
+}
+
 double delay_last_time(const DelayLine *d) { return d->n ? d->t[AT(d, d->n - 1)] : -INFINITY; }
 
 size_t delay_bytes(const DelayLine *d) { return sizeof(size_t) + 2 * d->n * sizeof(double); }

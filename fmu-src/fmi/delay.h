@@ -27,6 +27,8 @@ void delay_free(DelayLine *d);
 int delay_push(DelayLine *d, double t, double y, double span);
 /* Value at time t: interpolated; the first sample before the history, the last after it. */
 double delay_value(const DelayLine *d, double t);
+/* Every sample's value y replaced by rest + factor (y - rest). */
+void delay_scale(DelayLine *d, double rest, double factor);
 /* Time of the newest sample (-inf if empty). */
 double delay_last_time(const DelayLine *d);
 
