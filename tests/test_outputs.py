@@ -92,10 +92,10 @@ def _wait_for(path: Path, proc: subprocess.Popen, timeout: float = 60) -> None:
 
 
 def _interrupt(proc: subprocess.Popen, tries: int = 3, wait: float = 20.0) -> str:
-    """Ctrl-C (SIGINT) to `proc` until it exits, as a user presses it again; its stderr. In 4 of 7 full
-    `make test` runs on a loaded machine one SIGINT and a 60 s communicate() did not end the test (cause not
-    found; issue 20's closing note). Waiting on the process, not on its stderr pipe, and resending keep the
-    test to what it checks: exit 130, one line, nothing left behind (an orphan child would leave its folder)."""
+    """Ctrl-C (SIGINT) to `proc` until it exits, as a user presses it again; its stderr. Waiting on the process,
+    not on its stderr pipe, and resending keep the test to what it checks: exit 130, one line, nothing left
+    behind (an orphan child would leave its folder). The hang this once met was an inherited SIG_IGN, fixed in
+    harness/__main__.py."""
     for _ in range(tries):
         proc.send_signal(signal.SIGINT)
         try:

@@ -29,6 +29,7 @@ import scipy.optimize
 import scipy.signal
 
 from ..errors import HarnessError
+from ..results.variables import model_description
 
 DEFAULT_FMU = Path(__file__).resolve().parents[2] / "build" / "fmus" / "GlueDosingPlant.fmu"
 STAGES = (("T_v", "K_v"), ("T_d", "K_d"), ("T_b", "K_b"))
@@ -61,10 +62,9 @@ class Lags:
 
 def plant_lags(fmu: Path) -> Lags:
     """The converter, motor and pump lags with the start values of GlueDosingPlant's modelDescription."""
-    from fmpy import read_model_description
     if not fmu.is_file():
         raise HarnessError(f"{fmu}: no such FMU (build it with `make fmus`)")
-    start = {v.name: v.start for v in read_model_description(str(fmu)).modelVariables}
+    start = {v.name: v.start for v in model_description(fmu).modelVariables}
     missing = [n for stage in STAGES for n in stage if n not in start]
     if missing:
         raise HarnessError(f"{fmu}: not a GlueDosingPlant, it has no parameter {missing[0]}")
@@ -102,8 +102,8 @@ def feasible(lags: Lags, move: Move, settle: float, gains: tuple[float, ...] = (
     far, near = abs(step) * (1 + move.band), abs(step) * (1 - move.band)   # in the step's direction
     # started at rest at y0, the input holding it is u0 = y0 / (k K): y - y0 = k M u - (y0 / K) M 1 for every k
     free = -(move.y0 / lags.static_gain) * m.sum(axis=1)
-    if not min(move.y0 / (k * lags.static_gain) for k in gains) >= move.u_min or \
-            not max(move.y0 / (k * lags.static_gain) for k in gains) <= move.u_max:
+    holding = [move.y0 / (k * lags.static_gain) for k in gains]
+    if min(holding) < move.u_min or max(holding) > move.u_max:
         raise HarnessError(f"the start flow {move.y0} needs an input outside [{move.u_min}, {move.u_max}]")
     blocks, late = [], rows * h >= settle - 1e-9
     nv = nc + len(gains) * (n - nc)
@@ -140,8 +140,8 @@ def gain_information(lags: Lags, u: float, window: float, noise_sd: float, h: fl
     """Cramer-Rao bounds (relative gain sd, delay sd in s) from `window` s of the response to u from rest,
     y = k m(t - L) + noise, with k and L both unknown (k = 1, at the true delay)."""
     n = int(round(window / h))
-    m = u * np.cumsum(lags.pulse_response(h, n + 1))[1:n + 1]
-    dm = np.gradient(u * np.cumsum(lags.pulse_response(h, n + 2))[1:n + 2], h)[:n]
+    step = u * np.cumsum(lags.pulse_response(h, n + 1))      # the response to u held from 0, at 0, h, ...
+    m, dm = step[1:n + 1], np.gradient(step[1:n + 2], h)[:n]
     fisher = np.array([[m @ m, -m @ dm], [-m @ dm, dm @ dm]]) / noise_sd ** 2
     cov = np.linalg.inv(fisher)
     return float(np.sqrt(cov[0, 0])), float(np.sqrt(cov[1, 1]))
