@@ -65,6 +65,24 @@ def test_gain_estimate_finds_the_pump_gain_and_refines_the_delay(factor, kb):
     assert np.all(r["k_hat"][r["time"] < L] == 1.0)
 
 
+@pytest.mark.parametrize("factor", [0.7, 1.3])
+def test_delay_refine_fits_the_delay_alone_and_places_the_loop_on_it(factor):
+    """delay_refine: the least-squares fit with the gain kept (rho = 1), noise-free on a minimum-time path,
+    moves the timed estimate (within one step, above) to the plant's delay within 2 ms, and the run then is the
+    one that was told the delay: after the refit the output differs from it by less than the timed estimate
+    alone leaves."""
+    L = factor * NOMINAL_DELAY
+    shaped = {**ESTIMATING, "traj_shape": 1, "traj_u_max": 199.0, "limit_u": True, "u_min": -200.0, "u_max": 200.0}
+    timed = _loop(L, shaped)
+    refined = _loop(L, {**shaped, "delay_refine": True, "gain_window": 0.5})
+    known = _loop(L, {**shaped, "delay_estimation": False, "dead_time": L})
+    assert abs(refined["L_hat"][-1] - L) <= 2e-3
+    assert np.all(refined["k_hat"] == 1.0) if "k_hat" in refined else True
+    late = refined["time"] > L + 1.0
+    assert (np.max(np.abs(refined["y"][late] - known["y"][late]))
+            < np.max(np.abs(timed["y"][late] - known["y"][late])))
+
+
 def test_path_is_cautious_until_the_gain_is_measured():
     """traj_caution bounds the path's input to traj_caution x traj_u_max while the gain is unknown (before the
     response and during gain_window); the bound is reached, so the caution is what limits the path."""
@@ -102,12 +120,14 @@ def _step(ctrl: Fmu, plant: Fmu, t0: float, n: int, yd: float = 10.0) -> list[tu
     return out
 
 
-@pytest.mark.parametrize("t_state", [1.0, 5.0], ids=["response_in_transit", "after_the_estimate"])
-def test_fmu_state_carries_the_estimator(t_state):
-    """A state taken while the response is in transit (observer held) or after the estimate was made,
-    restored into a fresh instance, continues bit-identically, estimate included."""
+@pytest.mark.parametrize("t_state, extra", [(1.0, {}), (5.0, {}), (4.3, {"delay_refine": True, "gain_window": 0.5})],
+                         ids=["response_in_transit", "after_the_estimate", "refining_the_delay"])
+def test_fmu_state_carries_the_estimator(t_state, extra):
+    """A state taken while the response is in transit (observer held), after the estimate was made, or while
+    delay_refine sums its window (timed at 4.04 s, refit at 4.54 s), restored into a fresh instance, continues bit-identically, estimate
+    included."""
     plant = Fmu("GlueDosingPlant", name="plant").init(dead_time=3.2, disturbance=1)
-    ctrl = initialized_controller("HgoSmcDsc", ESTIMATING, 0.0, 10.0)
+    ctrl = initialized_controller("HgoSmcDsc", {**ESTIMATING, **extra}, 0.0, 10.0)
     n0 = int(round(t_state / H))
     _step(ctrl, plant, 0.0, n0)
     p_state = plant.fmu.getFMUstate()
@@ -127,6 +147,8 @@ def test_fmu_state_carries_the_estimator(t_state):
     ({"dead_time": 5.0}, ["dead_time", "[L_min, L_max]"]),
     ({"predictor": False}, ["delay_estimation", "predictor"]),
     ({"delay_estimation": False, "gain_estimation": True}, ["gain_estimation", "delay_estimation"]),
+    ({"delay_estimation": False, "delay_refine": True}, ["delay_refine", "delay_estimation"]),
+    ({"delay_refine": True, "delay_model": 1}, ["delay_refine", "delay_model = 1"]),
 ])
 def test_bad_estimation_options_are_refused_at_initialization(params, words):
     ctrl = Fmu("HgoSmcDsc")
@@ -154,13 +176,14 @@ def test_the_shipped_variant_is_told_only_the_nominal_delay():
 @pytest.mark.parametrize("delay", [0.7, 0.85, 1.15, 1.3])
 def test_adaptive_variant_meets_the_delay_targets_of_issue_21(delay):
     """10 ms, |u| <= 200, noise, paper disturbance, the delay unknown to the controller: 2 % settling within
-    L + 6.2 s (floor L + 4.66 s), overshoot <= 2 %, sse <= 0.004, a calm drive (sd of u over the last 10 s
-    <= 10). Where the shipped HgoSmcDsc_predictor breaks down (x0.7, x1.3) it must still beat it."""
+    L + 6.2 s, overshoot <= 2 %, sse <= 0.004, a calm drive (sd of u over the last 10 s <= 10). No controller
+    settles before L + 4.56 s (the settling floor from rest, `python -m harness.tune.floor`, tests/test_floor.py).
+    Where the shipped HgoSmcDsc_predictor breaks down (x0.7, x1.3) it must still beat it."""
     L = delay * NOMINAL_DELAY
     m = _metrics("dead_time_10ms.toml", [f"plant.dead_time={L!r}"])
     a = m["HgoSmcDsc_adaptive"]
     assert a["peak_u"] <= 200.0 and "diverged_at" not in a
-    assert L + 4.66 <= a["settling_time"] <= L + 6.2
+    assert L + 4.56 <= a["settling_time"] <= L + 6.2
     assert a["overshoot"] <= 2.0 and a["sse"] <= 0.004 and a["u_sd_settled"] <= 10.0
     assert math.isfinite(a["u_travel_settled"])
     p = m["HgoSmcDsc_predictor"]
@@ -202,17 +225,17 @@ def test_plug_flow_estimate_finds_the_pipe_volume_and_follows_the_moving_delay()
 
 
 def test_transport_scenario_edges_against_the_targets_of_issue_21():
-    """Each edge to settle within its own delay V / Q_new + 6.2 s; overshoot <= 2 %; a calm drive. Met on
-    10 -> 5 and 15 -> 8; 5 -> 15 settles later (docs/robust-control.md) but still before the PID."""
+    """Each edge to settle within its own delay V / Q_new + 6.2 s; overshoot <= 2 %; a calm drive; every edge
+    before the PID's."""
     m, _ = _transport([])
     a, pid = m["HgoSmcDsc_adaptive"], m["Pid_deadtime"]
     assert a["peak_u"] <= 200.0 and a["u_sd_settled"] <= 10.0
     edges = {(e["from"], e["to"]): e for e in a["edges"][1:]}
+    assert set(edges) == {(10.0, 5.0), (5.0, 15.0), (15.0, 8.0)}
     for (q0, q1), e in edges.items():
         limit = 60.0 * PIPE_VOLUME / q1 + 6.2
         assert e["overshoot"] <= 2.0
-        if (q0, q1) != (5.0, 15.0):
-            assert e["settling_time"] <= limit
+        assert e["settling_time"] <= limit
     for e, p in zip(a["edges"][1:], pid["edges"][1:]):
         assert not p["settling_time"] <= e["settling_time"]
 

@@ -14,7 +14,7 @@ static Law control_law(const FmuInstance *c, double t, const double *x)
     double xs[4];
     predictor_estimates(c, t, x, xs);
     l.d_hat = xs[3];
-    const Reference r = l.ref = reference_get(c, x);
+    const Reference r = l.ref = reference_get(c, t, x);
     l.z1 = xs[0] - r.r;
     l.x2bar = -V(c1) * l.z1 + r.r1;
     l.z2 = xs[1] - l.x2bar;
@@ -45,7 +45,7 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
     Law l = control_law(c, t, x);
     observer_derivatives(c, t, x, l.u, l.d_hat, dx);
-    reference_derivatives(c, x, dx);
+    reference_derivatives(c, t, x, dx);
 }
 
 void model_outputs(FmuInstance *c, const double *x)

@@ -28,6 +28,7 @@
     P(c1, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c1") \
     P(c2, 10.0, 1e-9, 1e12, "1/s", "Backstepping gain c2") \
     P(c3, 10.0, 1e-9, 1e12, "1/s", "Sliding-surface gain c3") \
-    DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
+    DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    PATH_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
 
 #endif

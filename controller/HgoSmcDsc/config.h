@@ -34,6 +34,7 @@
     P(tau2, 0.001, 1e-9, 1e6, "s", "Time constant tau2 of the first filter (eq. 26)") \
     P(tau3, 0.001, 1e-9, 1e6, "s", "Time constant tau3 of the second filter (eq. 31)") \
     BP(filter_init_consistent, 0, "Start the filters at x2d = x2bar(0), x3d = x3bar(0) instead of the start values") \
-    DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
+    DELAY_ESTIMATION_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    PATH_VARIABLES(P, IP, BP, IN, OUT, ST, DER)
 
 #endif

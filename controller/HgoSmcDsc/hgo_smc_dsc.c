@@ -12,7 +12,7 @@ static Law control_law(const FmuInstance *c, double t, const double *x)
     double xs[4];
     predictor_estimates(c, t, x, xs);
     l.d_hat = xs[3];
-    l.ref = reference_get(c, x);
+    l.ref = reference_get(c, t, x);
     l.z1 = xs[0] - l.ref.r;                                   /* eq. 23 */
     l.x2bar = -V(c1) * l.z1 + l.ref.r1;                       /* eq. 25 */
     l.dx2d = (l.x2bar - x[XI_x2d]) / V(tau2);                 /* eq. 26 */
@@ -51,7 +51,7 @@ void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
     observer_derivatives(c, t, x, l.u, l.d_hat, dx);
     dx[XI_x2d] = l.dx2d;
     dx[XI_x3d] = l.dx3d;
-    reference_derivatives(c, x, dx);
+    reference_derivatives(c, t, x, dx);
 }
 
 void model_outputs(FmuInstance *c, const double *x)

@@ -4,10 +4,10 @@
 
 typedef struct { double v, u, e; Reference ref; } Law;
 
-static Law control_law(const FmuInstance *c, const double *x)
+static Law control_law(const FmuInstance *c, double t, const double *x)
 {
     Law l;
-    l.ref = reference_get(c, x);
+    l.ref = reference_get(c, t, x);
     l.e = l.ref.r - V(y);
     const double derivative = -V(Kd) * (V(y) - x[XI_y_filt]) / V(Tf);   /* Kd s / (Tf s + 1) on -y */
     l.v = V(Kp) * (V(b) * l.ref.r - V(y)) + x[XI_integral] + derivative;
@@ -25,16 +25,15 @@ void model_initialize(FmuInstance *c)
 
 void model_derivatives(FmuInstance *c, double t, const double *x, double *dx)
 {
-    (void)t;
-    Law l = control_law(c, x);
+    Law l = control_law(c, t, x);
     dx[XI_integral] = V(Ki) * l.e + (l.u - l.v) / V(Tt);
     dx[XI_y_filt] = (V(y) - x[XI_y_filt]) / V(Tf);
-    reference_derivatives(c, x, dx);
+    reference_derivatives(c, t, x, dx);
 }
 
 void model_outputs(FmuInstance *c, const double *x)
 {
-    Law l = control_law(c, x);
+    Law l = control_law(c, c->d.time, x);
     V(u) = l.u;
     V(e) = l.e;
     V(yd_f) = l.ref.r;

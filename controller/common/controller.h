@@ -39,8 +39,8 @@ double model_gain(const FmuInstance *c);
 /* the path's input bound: traj_u_max, times traj_caution from rest until the move's gain is measured
  * (gain_estimation; predictor.c) */
 double trajectory_bound(const FmuInstance *c);
-Reference reference_get(const FmuInstance *c, const double *x);
-void reference_derivatives(const FmuInstance *c, const double *x, double *dx);
+Reference reference_get(const FmuInstance *c, double t, const double *x);
+void reference_derivatives(const FmuInstance *c, double t, const double *x, double *dx);
 void reference_initialize(FmuInstance *c);
 /* trajectory and prefilter exclusive, path bound inside the control limits */
 fmi2Status reference_check(FmuInstance *c);

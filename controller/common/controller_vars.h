@@ -117,10 +117,21 @@
     OUT(V_hat, "L", "Estimated pipe volume (delay_model = 1; else 0)", NULL) \
     BP(gain_estimation, 0, "With delay_estimation: also measure the input gain from the first response (least " \
        "squares of the measured against the delayed model flow over gain_window) and use g k_hat") \
-    P(gain_window, 0.5, 1e-3, 1e3, "s", "Time after the response arrived over which the gain is measured") \
+    P(gain_window, 0.5, 1e-3, 1e3, "s", "Time after the response arrived over which the gain (gain_estimation) " \
+      "or the delay (delay_refine) is measured") \
     P(traj_caution, 1.0, 1e-3, 1.0, "1", "With gain_estimation and trajectory: the path's input bound is " \
       "traj_caution traj_u_max from rest until the move's gain is measured (a gain error acts open loop until then)") \
-    OUT(k_hat, "1", "Estimated input gain factor: the model uses g k_hat (1 without gain_estimation)", NULL)
+    OUT(k_hat, "1", "Estimated input gain factor: the model uses g k_hat (1 without gain_estimation)", NULL) \
+    BP(delay_refine, 0, "With delay_estimation: refine the timed delay over gain_window by least squares of the " \
+       "measured against the delayed model flow (gain kept; gain_estimation refines it jointly with the gain)")
+
+/* time-optimal path of the trajectory option (path.c); appended after DELAY_ESTIMATION_VARIABLES so that the
+ * value references of the others stay as they were */
+#define PATH_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
+    IP(traj_shape, 0, 0, 1, "Path of the trajectory option: 0 the nominal model under the saturated triple-pole " \
+       "feedback (traj_bw), 1 its minimum-time bang-bang input (two switches, |u_r| <= traj_u_max), planned at " \
+       "communication points when yd, the bound or the model gain changes (Co-Simulation only)") \
+    OUT(traj_arrival, "s", "When the planned time-optimal path arrives at rest at yd (traj_shape = 1; else 0)", NULL)
 
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

@@ -28,7 +28,11 @@
  * gain_estimation (EST_LEARNING, gain_window after the response): the high-passed measured flow is fitted to
  * rho times the high-passed model flow delayed by each of EST_CANDIDATES delays around L_hat (a gain error
  * also moves the level crossing, so the two are fitted together); the best pair sets L_hat and k_hat, and the
- * model's response so far is rescaled to the measured gain (predictor.c). */
+ * model's response so far is rescaled to the measured gain (predictor.c). delay_refine fits the delay alone
+ * (rho = 1) the same way: the residual of a timed delay off by dL is about dL times the flow's slope, which at
+ * a fast path's response is large enough to drive the loop through the observer and the correction; the fit
+ * uses the whole window instead of one level crossing against the noise. This is the least-squares form of
+ * the adaptive Smith predictors (Normey-Rico & Camacho 2007, sec. 7.4). */
 #include <math.h>
 #include "delay_estimator.h"
 
@@ -37,10 +41,17 @@ static const int XHAT_VR[3] = { VR_xhat1, VR_xhat2, VR_xhat3 };
 
 bool estimator_on(const FmuInstance *c) { return V(delay_estimation) != 0.0; }
 
+bool estimator_learns(const FmuInstance *c) { return V(gain_estimation) != 0.0 || V(delay_refine) != 0.0; }
+
 fmi2Status estimator_check(FmuInstance *c)
 {
     if (V(gain_estimation) != 0.0 && !estimator_on(c))
         return fmu_error(c, "gain_estimation needs delay_estimation = true (the gain is measured on the first response)");
+    if (V(delay_refine) != 0.0 && !estimator_on(c))
+        return fmu_error(c, "delay_refine needs delay_estimation = true (it refines the timed delay)");
+    if (V(delay_refine) != 0.0 && V(gain_estimation) == 0.0 && V(delay_model) == 1.0)
+        return fmu_error(c, "delay_refine fits one fixed delay; with delay_model = 1 the plug-flow delay moves with "
+                         "the flow during the fit (use delay_model = 0)");
     if (!estimator_on(c)) return fmi2OK;
     fmi2Status st = fmi2OK;
     if (V(predictor) == 0.0) st = fmu_error(c, "delay_estimation needs predictor = true");
@@ -124,7 +135,7 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, const Transport *tr)
                     e->L_hat = clamp(e->t_pending - e->t_model, V(L_min), V(L_max));
                 }
                 place_observer(c, e, t, tr);
-                responded(e, t, V(gain_estimation) != 0.0);
+                responded(e, t, estimator_learns(c));
                 break;
             }
             e->pending = 0.0;                                         /* a noise sample: wait on */
@@ -148,9 +159,11 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, const Transport *tr)
         }
         if (t - e->t_detect >= V(gain_window)) {
             int best = -1;
+            const bool gain = V(gain_estimation) != 0.0;
             double res[EST_CANDIDATES];
-            for (int i = 0; i < EST_CANDIDATES; i++) {
-                res[i] = e->s_mm[i] > 0.0 ? e->s_yy - e->s_ym[i] * e->s_ym[i] / e->s_mm[i] : INFINITY;
+            for (int i = 0; i < EST_CANDIDATES; i++) {        /* the residual with rho fitted, or with rho = 1 */
+                if (gain) res[i] = e->s_mm[i] > 0.0 ? e->s_yy - e->s_ym[i] * e->s_ym[i] / e->s_mm[i] : INFINITY;
+                else res[i] = e->s_mm[i] > 0.0 ? e->s_yy - 2.0 * e->s_ym[i] + e->s_mm[i] : INFINITY;
                 if (res[i] < INFINITY && (best < 0 || res[i] < res[best])) best = i;
             }
             if (best >= 0) {
@@ -162,6 +175,10 @@ void estimator_sample(FmuInstance *c, DelayEstimator *e, const Transport *tr)
                 const double L = clamp(e->L_hat + shift * EST_DL, V(L_min), V(L_max));
                 if (tr->volume) e->V_hat = fmax(e->V_hat + tr->q_now * (L - e->L_hat) / 60.0, 0.0);
                 e->L_hat = L;
+                if (!gain) {                     /* delay_refine: the predictor goes on with the refined delay */
+                    responded(e, t, false);
+                    break;
+                }
                 const double k = clamp(e->k_hat * e->s_ym[best] / e->s_mm[best], 0.5, 2.0), rho = k / e->k_hat;
                 tr->rescale(c, rho, e->m_rest);    /* the model's response so far, as the plant's gain makes it */
                 e->lp_m = e->m_rest + rho * (e->lp_m - e->m_rest);

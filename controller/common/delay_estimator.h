@@ -47,6 +47,8 @@ typedef struct {
 #define ESTIMATOR_FIELDS (sizeof(DelayEstimator) / sizeof(double))
 
 bool estimator_on(const FmuInstance *c);
+/* gain_estimation or delay_refine: a least-squares window (EST_LEARNING) follows the timed response */
+bool estimator_learns(const FmuInstance *c);
 fmi2Status estimator_check(FmuInstance *c);
 /* at rest, no sample taken, the estimate at L0 */
 void estimator_reset(DelayEstimator *e, double L0);

@@ -14,23 +14,27 @@
  * size of delta_L x'(t), which the filter keeps out of the fast part of the loop.
  *
  * The past inputs and model states live in four delay lines of the layer (fmu-src/fmi/delay.h) held in
- * c->extra, saved in FMU states through the extra-state hooks. */
+ * c->extra, saved in FMU states through the extra-state hooks, with the plan of a time-optimal path (path.c). */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
 #include "controller.h"
 #include "delay.h"
 #include "delay_estimator.h"
+#include "path.h"
 #include "pipe.h"
 
 enum { NLINES = 5 };         /* u, xm1, xm2, xm3, and the estimator's low-pass of xm1 (at samples) */
 /* pipe: with delay_model = 1, the model flow's plug-flow history (fmu-src/fmi/pipe.h, as the plant) */
-typedef struct { DelayLine line[NLINES]; DelayEstimator est; PipeLine pipe; } PredictorExtra;
+/* path: the plan of the trajectory option's time-optimal path (traj_shape = 1) */
+typedef struct { DelayLine line[NLINES]; DelayEstimator est; PipeLine pipe; PathPlan path; } PredictorExtra;
 
 static DelayLine *line(FmuInstance *c, int i) { return &((PredictorExtra *)c->extra)->line[i]; }
 static const DelayLine *cline(const FmuInstance *c, int i) { return &((const PredictorExtra *)c->extra)->line[i]; }
 static DelayEstimator *est(FmuInstance *c) { return &((PredictorExtra *)c->extra)->est; }
 static const DelayEstimator *cest(const FmuInstance *c) { return &((const PredictorExtra *)c->extra)->est; }
+const PathPlan *path_of(const FmuInstance *c) { return &((const PredictorExtra *)c->extra)->path; }
+PathPlan *path_mut(FmuInstance *c) { return &((PredictorExtra *)c->extra)->path; }
 
 bool predictor_on(const FmuInstance *c) { return V(predictor) != 0.0 && V(dead_time) > 0.0; }
 
@@ -87,6 +91,7 @@ void predictor_outputs(FmuInstance *c)
     V(L_hat) = delay_used(c);
     V(V_hat) = plug_flow(c) ? cest(c)->V_hat : 0.0;
     V(k_hat) = gain_on(c) ? cest(c)->k_hat : 1.0;
+    V(traj_arrival) = path_of(c)->planned != 0.0 ? path_of(c)->t3 : 0.0;
 }
 
 /* gain estimate rho times the model's: its deviation from rest (xm1 - m_rest, xm2, xm3; at rest xm2 = xm3 = 0),
@@ -109,7 +114,7 @@ static void rescale(FmuInstance *c, double rho, double m_rest)
 static double model_history(const FmuInstance *c, int i, double t) { return delay_value(cline(c, i + 1), t); }
 
 /* communication point: the dead-time estimate takes its sample */
-fmi2Status model_sample(FmuInstance *c)
+static fmi2Status estimate_sample(FmuInstance *c)
 {
     if (!(predictor_on(c) && estimator_on(c))) return fmi2OK;
     const bool volume = plug_flow(c);
@@ -117,9 +122,18 @@ fmi2Status model_sample(FmuInstance *c)
                            delay_for, model_history, rescale };
     if (volume && !estimator_holds(est(c))) est(c)->L_hat = delay_for(c, est(c)->V_hat);   /* L(t) of the pipe */
     estimator_sample(c, est(c), &tr);
-    if (V(gain_estimation) != 0.0 &&                  /* the high-passed model flow at past times */
+    if (estimator_learns(c) &&                        /* the high-passed model flow at past times */
         !delay_push(line(c, 4), c->d.time, est(c)->lp_m, span_of(c)))
         return fmu_error(c, "predictor: history out of memory at t = %g", c->d.time);
+    return fmi2OK;
+}
+
+/* communication point: the estimate first (it may rescale the path and change its bound and gain), then the
+ * time-optimal path plans again if yd, its bound or the gain moved */
+fmi2Status model_sample(FmuInstance *c)
+{
+    if (estimate_sample(c) != fmi2OK) return fmi2Error;
+    path_sample(c, path_mut(c));
     return fmi2OK;
 }
 
@@ -214,6 +228,7 @@ fmi2Status model_extra_create(FmuInstance *c)
     for (int i = 0; i < NLINES; i++) delay_init(&e->line[i], c->cb.allocateMemory, c->cb.freeMemory);
     pipe_init(&e->pipe, c->cb.allocateMemory, c->cb.freeMemory);
     estimator_reset(&e->est, 0.0);
+    path_reset(&e->path);
     return fmi2OK;
 }
 
@@ -222,6 +237,7 @@ void model_extra_reset(FmuInstance *c)
     for (int i = 0; i < NLINES; i++) delay_clear(line(c, i));
     pipe_clear(pipe_of(c));
     estimator_reset(est(c), 0.0);
+    path_reset(path_mut(c));
 }
 
 void model_extra_free(FmuInstance *c)
@@ -233,10 +249,11 @@ void model_extra_free(FmuInstance *c)
     c->extra = NULL;
 }
 
-/* layout: NLINES x (uint64 byte count, delay_write bytes), the estimator's doubles, the pipe history */
+/* layout: NLINES x (uint64 byte count, delay_write bytes), the estimator's doubles, the path plan's doubles,
+ * the pipe history */
 size_t model_extra_size(const FmuInstance *c)
 {
-    size_t n = sizeof(DelayEstimator) + pipe_bytes(cpipe(c));
+    size_t n = sizeof(DelayEstimator) + sizeof(PathPlan) + pipe_bytes(cpipe(c));
     for (int i = 0; i < NLINES; i++) n += sizeof(uint64_t) + delay_bytes(cline(c, i));
     return n;
 }
@@ -250,12 +267,13 @@ void model_extra_write(const FmuInstance *c, char *buf)
         buf += sizeof n + n;
     }
     memcpy(buf, cest(c), sizeof(DelayEstimator));
-    pipe_write(cpipe(c), buf + sizeof(DelayEstimator));
+    memcpy(buf + sizeof(DelayEstimator), path_of(c), sizeof(PathPlan));
+    pipe_write(cpipe(c), buf + sizeof(DelayEstimator) + sizeof(PathPlan));
 }
 
-/* all four histories and the estimator are decoded first; the instance's are replaced only if every
+/* all four histories, the estimator and the plan are decoded first; the instance's are replaced only if every
  * history is well formed (delay_read's checks), none reaches past the state's time, and the estimator
- * is valid (estimator_valid) */
+ * and the plan are valid (estimator_valid, path_valid) */
 fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
 {
     DelayLine probe[NLINES];
@@ -275,14 +293,18 @@ fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
         at += (size_t)n;
     }
     DelayEstimator e;
+    PathPlan plan;
     const double latest = c->d.mode != FMU_ERROR ? c->d.time + 1e-9 * (1.0 + fabs(c->d.time)) : INFINITY;
     PipeLine pipe;
     pipe_init(&pipe, c->cb.allocateMemory, c->cb.freeMemory);
-    if (!what && size - at < sizeof e) what = "of the wrong size";
+    if (!what && size - at < sizeof e + sizeof plan) what = "of the wrong size";
     if (!what) {
         memcpy(&e, buf + at, sizeof e);
         at += sizeof e;
+        memcpy(&plan, buf + at, sizeof plan);
+        at += sizeof plan;
         if (!estimator_valid(&e, latest)) what = "with an invalid estimator";
+        else if (!path_valid(&plan)) what = "with an invalid path plan";
         /* volume 0: the estimate may have grown past the history kept, which lookups clamp */
         else if (pipe_read(&pipe, buf + at, size - at, 0.0, latest) != NULL) what = "with an invalid pipe history";
     }
@@ -298,6 +320,7 @@ fmi2Status model_extra_read(FmuInstance *c, const char *buf, size_t size)
         *line(c, i) = probe[i];
     }
     *est(c) = e;
+    *path_mut(c) = plan;
     return fmi2OK;
 }
 
