@@ -5,7 +5,18 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from fmuutil import FMU_DIR, ROOT
+
+
+def require_ecos() -> None:
+    """Skip the calling test when ECOS's Python binding cannot load: ecospy is an optional extra, and its shared
+    library needs the Debian package libtbb12 (.ci/run installs it; a fresh machine may not have it)."""
+    try:
+        import ecospy  # noqa: F401
+    except (ImportError, OSError) as e:
+        pytest.skip(f"ECOS cannot load ({e}): Debian package libtbb12 missing")
 
 # the closed loop plant <-> controller with yd = 10 L/min and the metric roles (after the [fmus] tables)
 WIRING = """

@@ -79,14 +79,14 @@ def test_boundary_layer_removes_chattering():
 @pytest.mark.parametrize("controller", ["HgoSmcDsc", "BacksteppingSmc"])
 @pytest.mark.slow
 def test_control_limits_hold_and_the_loop_settles(controller):
-    """|u| <= 200 (u ~ 98 is needed for 10 L/min): the time-optimal trajectory enters the 2 % band at
-    4.66 s (NOTES.md, corrected floor), so no design can settle faster; the loop must still settle and u
-    must never leave the limits."""
+    """|u| <= 200 (u ~ 98 is needed for 10 L/min): no input settles into the 2 % band before 4.56 s (the
+    settling floor, `python -m harness.tune.floor`; NOTES.md's 4.66 s is the time-optimal path to exactly
+    10 L/min), so no design can settle faster; the loop must still settle and u must never leave the limits."""
     r = closed_loop(controller, 25.0, H, plant_params={"disturbance": 1},
                     ctrl_params={"limit_u": True, "u_min": -200.0, "u_max": 200.0})
     assert r["u"].min() >= -200.0 and r["u"].max() <= 200.0
     m = step_metrics(r["time"], r["y"], 0.0, 10.0)
-    assert 4.66 <= m["settling_time"] <= 25.0
+    assert 4.56 <= m["settling_time"] <= 25.0
     assert np.max(np.abs(r["y"][r["time"] >= 22.0] - 10.0)) <= 1e-3
 
 

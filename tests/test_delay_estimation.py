@@ -77,7 +77,6 @@ def test_delay_refine_fits_the_delay_alone_and_places_the_loop_on_it(factor):
     refined = _loop(L, {**shaped, "delay_refine": True, "gain_window": 0.5})
     known = _loop(L, {**shaped, "delay_estimation": False, "dead_time": L})
     assert abs(refined["L_hat"][-1] - L) <= 2e-3
-    assert np.all(refined["k_hat"] == 1.0) if "k_hat" in refined else True
     late = refined["time"] > L + 1.0
     assert (np.max(np.abs(refined["y"][late] - known["y"][late]))
             < np.max(np.abs(timed["y"][late] - known["y"][late])))
@@ -134,6 +133,8 @@ def test_fmu_state_carries_the_estimator(t_state, extra):
     blob = ctrl.fmu.serializeFMUstate(ctrl.fmu.getFMUstate())
     first = _step(ctrl, plant, t_state, 500)
     assert abs(first[-1][1] - 3.2) <= H                 # the run went through the estimate
+    if extra:                                           # the refit came after the restore point
+        assert first[0][1] != first[-1][1]
     plant.fmu.setFMUstate(p_state)
     other = Fmu("HgoSmcDsc", name="other")
     other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(blob))

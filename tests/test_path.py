@@ -124,8 +124,10 @@ def test_fmu_state_mid_path_continues_bit_identically():
 
 @pytest.mark.parametrize("kind, params, words", [
     ("ME", {}, ["traj_shape", "Co-Simulation"]),
-    ("CS", {"a0": 1.0, "a1": 0.5, "a2": 0.5}, ["traj_shape", "real, distinct and stable"]),   # complex poles
-])
+    ("CS", {"a0": 1.0, "a1": 2.0, "a2": 1.5}, ["traj_shape", "real, distinct and stable"]),   # -0.69, -0.40 +- 1.13j
+    ("CS", {"a0": 1.0, "a1": 3.0, "a2": 3.0}, ["traj_shape", "real, distinct and stable"]),   # (s + 1)^3
+    ("CS", {"a0": -0.1, "a1": 0.5, "a2": 2.0}, ["traj_shape", "real, distinct and stable"]),  # one pole at +0.13
+], ids=["model_exchange", "complex_poles", "repeated_pole", "unstable_pole"])
 def test_time_optimal_path_refuses_what_it_cannot_plan(kind, params, words):
     ctrl = Fmu("HgoSmcDsc", kind=kind)
     ctrl.fmu.setupExperiment(startTime=0.0)
@@ -138,8 +140,9 @@ def test_time_optimal_path_refuses_what_it_cannot_plan(kind, params, words):
 @pytest.mark.parametrize("y0, y1", [(0.0, 10.0), (5.0, 15.0)])
 def test_the_path_enters_the_band_near_the_settling_floor(y0, y1):
     """Arriving at rest is not the same as entering the 2 % band for good: the linear programme of
-    harness/tune/floor.py (inputs held for 10 ms, the plant's own lags) bounds the band entry from below, and the
-    planned path comes within 0.15 s of it (the feedback path at traj_bw = 2 does not: 5.75 / 6.91 s)."""
+    harness/tune/floor.py (inputs held for 10 ms, the plant's own lags) gives the earliest band entry of any
+    sampled input; the planned path (whose switches need not fall on samples) comes within 0.15 s of it, the
+    feedback path at traj_bw = 2 not within 0.5 s."""
     from harness.tune.floor import Move, plant_lags, settling_floor
     from fmuutil import fmu_path
     floor = settling_floor(plant_lags(fmu_path("GlueDosingPlant")), Move(y0, y1, -BOUND, BOUND), h=0.01,
@@ -151,5 +154,22 @@ def test_the_path_enters_the_band_near_the_settling_floor(y0, y1):
         entries.append(r["time"][outside[-1] + 1])
     print(f"{y0:g} -> {y1:g}: band entered at {entries[0]:.3f} s (feedback path {entries[1]:.3f} s), floor "
           f"{floor:.2f} s")
-    assert floor - 0.01 <= entries[0] <= floor + 0.15
+    assert entries[0] <= floor + 0.15
     assert entries[1] > floor + 0.5
+
+
+def test_a_bound_that_changes_after_arrival_does_not_plan_again():
+    """With gain_estimation and traj_caution the bound is cautious from rest, full once the move's gain is
+    measured, and cautious again when the loop is at rest (delay_rest after the model went quiet). A new plan
+    from a path that has arrived (within the solver's error of yd) would be a full-bound burst for a tiny
+    move; after the last plan's arrival u_ref stays at the rest input."""
+    from fmuutil import closed_loop
+    from test_delay_estimation import ESTIMATING
+    params = {**ESTIMATING, "gain_estimation": True, "traj_caution": 0.5, **PATH, "traj_u_max": 199.0,
+              "solver_step": 1e-3, "limit_u": True, "u_min": -200.0, "u_max": 200.0}
+    r = closed_loop("HgoSmcDsc", 20.0, 1e-2, plant_params={"dead_time": 2.65}, ctrl_params=params,
+                    record=("u_ref", "traj_arrival"))
+    arrival = r["traj_arrival"][-1]
+    assert 4.0 < arrival < 12.0               # the plan made when the move's gain was measured (bound full)
+    rest = r["u_ref"][r["time"] > arrival + 0.01]
+    assert np.ptp(rest) == 0.0 and abs(rest[0]) < 0.6 * 199.0          # the rest input, not a bang-bang arc

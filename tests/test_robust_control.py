@@ -112,7 +112,7 @@ def test_trajectory_is_the_nominal_model_under_the_input_bound_and_the_loop_foll
     assert np.max(np.abs(r["u"])) <= 200.0
     assert np.max(np.abs(r["y"] - r["yd_f"])) < 0.5                 # 5 % of the step, at the fastest part
     ms, mp = step_metrics(r["time"], r["y"], 0.0, 10.0), step_metrics(r["time"], path, 0.0, 10.0)
-    assert ms["settling_time"] >= 4.66                               # the floor of NOTES.md
+    assert ms["settling_time"] >= 4.56                               # the settling floor (harness.tune.floor)
     assert ms["settling_time"] <= mp["settling_time"] + 0.5
     assert mp["overshoot"] < 1e-6 and ms["overshoot"] < 2.0          # the path itself does not overshoot
 
@@ -346,7 +346,7 @@ def _metrics(name: str, overrides: list[str]) -> dict[str, dict]:
         pool.close()
 
 
-@pytest.mark.parametrize("corner, floor", [([], 4.66), (SLOW_CORNER, 6.76)], ids=["nominal", "slow_corner"])
+@pytest.mark.parametrize("corner, floor", [([], 4.56), (SLOW_CORNER, 6.76)], ids=["nominal", "slow_corner"])
 def test_robust_10ms_respects_the_floors_and_beats_its_pid(corner, floor):
     m = _metrics("robust_10ms.toml", corner)
     smc, pid = m["HgoSmcDsc_robust"], m["Pid_robust"]
@@ -363,5 +363,5 @@ def test_dead_time_10ms_settles_under_a_delay_error_and_beats_its_pid(dead):
     smc, pid = m["HgoSmcDsc_predictor"], m["Pid_deadtime"]
     for v in (smc, pid):
         assert v["peak_u"] <= 200.0 and "diverged_at" not in v
-    assert dead + 4.66 <= smc["settling_time"]            # the floor with the dead time (NOTES.md)
+    assert dead + 4.56 <= smc["settling_time"]            # the settling floor after the dead time
     assert _faster(smc["settling_time"], pid["settling_time"])

@@ -13,7 +13,7 @@ import pytest
 from fmuutil import ROOT
 from harness import interop, master, scenario
 from harness.fmu import Pool
-from harness_util import cli
+from harness_util import cli, require_ecos
 
 pytestmark = pytest.mark.interop
 
@@ -49,6 +49,7 @@ def test_the_difference_is_the_observer_start_values_libcosim_skips(exported):
 
 
 def test_ecos_and_the_documented_fmpy_ssp_call_agree(exported):
+    require_ecos()
     ssp, run = exported
     sc = run.scenario
     y_end = run.columns["plant.y"][-1]

@@ -16,7 +16,7 @@ from fmuutil import FMU_DIR, ROOT
 from harness.errors import ScenarioError
 from harness.scenario import load
 from harness.scenario import ssp_in
-from harness_util import cli, write
+from harness_util import cli, require_ecos, write
 
 PAPER = ROOT / "scenarios" / "paper_step.toml"
 PLANT, PID = FMU_DIR / "GlueDosingPlant.fmu", FMU_DIR / "Pid.fmu"
@@ -360,7 +360,7 @@ def test_interop_reports_each_tool_on_a_single_fmu_package(tmp_path):
     import subprocess
     import sys
     pytest.importorskip("libcosimpy")
-    pytest.importorskip("ecospy")
+    require_ecos()
     scenario = write(tmp_path, f'name = "single"\n[experiment]\nstop_time = 1.0\nstep = 1e-3\n[fmus.plant]\n'
                      f'path = "{PLANT}"\n[sources]\n"plant.u" = {{ type = "constant", value = 5.0 }}\n', "single.toml")
     assert cli("ssp", str(scenario), "--out", str(tmp_path / "single.ssp")).returncode == 0

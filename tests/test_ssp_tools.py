@@ -18,7 +18,7 @@ from fmuutil import FMU_DIR, ROOT
 from harness import interop, master, scenario
 from harness.export import ssp
 from harness.fmu import Pool
-from harness_util import cli, write
+from harness_util import cli, require_ecos, write
 
 pytestmark = pytest.mark.interop
 
@@ -111,10 +111,7 @@ def test_libcosim_without_the_bindings_does_not_track(package, tmp_path):
 
 
 def test_ecos_applies_the_named_set_of_the_ssp_file(package, jacobi):
-    try:
-        import ecospy  # noqa: F401  (loads ECOS's shared library, which needs libtbb.so.12)
-    except (ImportError, OSError) as e:
-        pytest.skip(f"ECOS cannot load ({e}): Debian package libtbb12 missing")
+    require_ecos()
     sc, y = jacobi
     n = sc.n_steps
     t, ec = interop.run_ecos_ssp(package, sc.step, n, ["plant.y", "controller.yd"], "paper_step")

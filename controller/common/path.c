@@ -5,14 +5,17 @@
  * from where the path is to rest at yd. With three real stable poles the minimum-time input is bang-bang
  * with at most two switches (Pontryagin; Athans & Falb, Optimal Control, 1966, sec. 6-5): u_r = s U, -s U,
  * s U over [t0, t1), [t1, t2), [t2, t3), then the rest input a0 yd / G. In the modal coordinates z_i of the
- * error e = (r - yd, r', r''), z_i' = -l_i z_i + b_i v with v = u_r - a0 yd / G, each arc has a closed form,
- * and arriving at rest at t3 (relative times tau_k) is, per mode,
- *   (z_i l_i / b_i - a) e^(-l_i tau3) + D (e^(l_i (tau1 - tau3)) - e^(l_i (tau2 - tau3))) + a = 0,
+ * error e = (r - yd, r', r''), z_i' = -l_i z_i + beta_i v with v = u_r - a0 yd / G, each arc has a closed
+ * form, and arriving at rest at t3 (relative times tau_k) is, per mode,
+ *   (z_i l_i / beta_i - a) e^(-l_i tau3) + D (e^(l_i (tau1 - tau3)) - e^(l_i (tau2 - tau3))) + a = 0,
  * with a = s U - a0 yd / G and D = 2 s U: three equations in the three times, solved by Newton's method
- * from a few starts for each s; the solution with ordered times and the earliest arrival is the plan.
- * The saturated feedback of traj_shape 0 (reference.c) needs a strong pole -traj_bw to come near
- * bang-bang, and from a partial headroom (5 -> 15 L/min: 151 of 195 up, 244 down) it stays well short
- * of it (docs/robust-control.md). Planned at communication points, so Co-Simulation only. */
+ * from a list of starts until one converges with ordered times, for each s; the minimum-time input of this
+ * normal system is unique (Athans & Falb, sec. 6-5), and of the two signs the earlier arrival is the plan.
+ * The switch instants fall inside the solver's RK4 steps; the path then ends within that step's integration
+ * error of rest at yd, which the stable model lets decay. The saturated feedback of traj_shape 0
+ * (reference.c) needs a strong pole -traj_bw to come near bang-bang, and from a partial headroom (the bound
+ * far from symmetric about the rest input) it stays well short of it (docs/robust-control.md). Planned at
+ * communication points, so Co-Simulation only. */
 #include <math.h>
 #include "path.h"
 
@@ -128,7 +131,14 @@ void path_sample(const FmuInstance *c, PathPlan *p)
 {
     if (V(trajectory) == 0.0 || fmu_to_int(V(traj_shape)) != 1) return;
     const double yd = V(yd), bound = trajectory_bound(c), gain = model_gain(c), t0 = c->d.time;
-    if (p->yd == yd && p->bound == bound && p->gain == gain) return;     /* planned (or found unplannable) */
+    if (p->yd == yd && p->gain == gain) {
+        if (p->bound == bound) return;                                  /* planned (or found unplannable) */
+        if (p->planned != 0.0 && t0 >= p->t3) {     /* arrived: a new bound changes nothing (no tiny re-plan) */
+            p->bound = bound;
+            p->u_first = copysign(bound, p->u_first);
+            return;
+        }
+    }
     path_reset(p);
     p->yd = yd;
     p->bound = bound;

@@ -26,7 +26,8 @@ PathPlan *path_mut(FmuInstance *c);
  * are real, distinct and stable (the bang-bang arcs have closed forms in its modal coordinates) */
 fmi2Status path_check(FmuInstance *c);
 void path_reset(PathPlan *p);
-/* at a communication point: plan again if yd, the bound or the gain moved (or nothing is planned yet) */
+/* at a communication point: plan again if yd or the gain moved, or the bound while the plan still moves (or
+ * nothing is planned yet) */
 void path_sample(const FmuInstance *c, PathPlan *p);
 /* the plan's input at time t (after t3 the rest input a0 yd / gain) */
 double path_input(const FmuInstance *c, const PathPlan *p, double t);

@@ -132,9 +132,9 @@ static fmi2Status estimate_sample(FmuInstance *c)
  * time-optimal path plans again if yd, its bound or the gain moved */
 fmi2Status model_sample(FmuInstance *c)
 {
-    if (estimate_sample(c) != fmi2OK) return fmi2Error;
-    path_sample(c, path_mut(c));
-    return fmi2OK;
+    const fmi2Status st = estimate_sample(c);
+    if (st == fmi2OK) path_sample(c, path_mut(c));
+    return st;
 }
 
 typedef char predictor_states_are_consecutive[(XI_xm2 == XI_xm1 + 1 && XI_xm3 == XI_xm1 + 2 &&
