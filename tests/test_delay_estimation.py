@@ -123,8 +123,8 @@ def _step(ctrl: Fmu, plant: Fmu, t0: float, n: int, yd: float = 10.0) -> list[tu
                          ids=["response_in_transit", "after_the_estimate", "refining_the_delay"])
 def test_fmu_state_carries_the_estimator(t_state, extra):
     """A state taken while the response is in transit (observer held), after the estimate was made, or while
-    delay_refine sums its window (timed at 4.04 s, refit at 4.54 s), restored into a fresh instance, continues bit-identically, estimate
-    included."""
+    delay_refine sums its window (the delay timed before the restore point, refit after it), restored into a
+    fresh instance, continues bit-identically, estimate included."""
     plant = Fmu("GlueDosingPlant", name="plant").init(dead_time=3.2, disturbance=1)
     ctrl = initialized_controller("HgoSmcDsc", {**ESTIMATING, **extra}, 0.0, 10.0)
     n0 = int(round(t_state / H))
@@ -133,8 +133,8 @@ def test_fmu_state_carries_the_estimator(t_state, extra):
     blob = ctrl.fmu.serializeFMUstate(ctrl.fmu.getFMUstate())
     first = _step(ctrl, plant, t_state, 500)
     assert abs(first[-1][1] - 3.2) <= H                 # the run went through the estimate
-    if extra:                                           # the refit came after the restore point
-        assert first[0][1] != first[-1][1]
+    if extra:                            # timed before the restore point, refit after it: inside the window
+        assert first[0][1] != NOMINAL_DELAY and first[0][1] != first[-1][1]
     plant.fmu.setFMUstate(p_state)
     other = Fmu("HgoSmcDsc", name="other")
     other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(blob))
