@@ -130,7 +130,8 @@
 #define PATH_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \
     IP(traj_shape, 0, 0, 1, "Path of the trajectory option: 0 the nominal model under the saturated triple-pole " \
        "feedback (traj_bw), 1 its minimum-time bang-bang input (two switches, |u_r| <= traj_u_max), planned at " \
-       "communication points when yd, the bound or the model gain changes (Co-Simulation only)") \
+       "communication points when yd or the model gain changes, or the bound while the plan still moves " \
+       "(Co-Simulation only)") \
     OUT(traj_arrival, "s", "When the planned time-optimal path arrives at rest at yd (traj_shape = 1; else 0)", NULL)
 
 /* everything the two sliding-mode controllers share */

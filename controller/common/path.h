@@ -8,7 +8,7 @@
 
 /* The planned input of the path: u_first on [.., t1), -u_first on [t1, t2), u_first on [t2, t3), then the
  * rest input a0 yd / gain, which holds the nominal model at yd. Planned for yd, bound and gain: a change of
- * any of them plans again from where the path is. */
+ * yd or the gain plans again from where the path is, a change of the bound only until t3. */
 typedef struct {
     double planned;       /* 1: a plan is in force; 0: the path uses the saturated feedback (traj_shape 0) */
     double t1, t2, t3;    /* switching times and arrival (absolute, s) */
