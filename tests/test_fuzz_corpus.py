@@ -27,3 +27,4 @@ def test_the_seed_corpus_is_what_make_corpus_writes(model):
 def test_the_controllers_with_the_robust_path_get_its_seed():
     assert "adaptive_box" in make_corpus.seeds("HgoSmcDsc") and "adaptive_box" in make_corpus.seeds("BacksteppingSmc")
     assert "adaptive_box" not in make_corpus.seeds("Pid")
+    assert "adaptive_sums" in make_corpus.seeds("HgoSmcDsc") and "adaptive_sums" in make_corpus.seeds("BacksteppingSmc")

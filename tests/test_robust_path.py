@@ -83,6 +83,20 @@ def test_the_second_fit_comes_gain_refit_after_the_first_and_keeps_the_gain():
     assert abs(r["k_hat"][-1] - 1.15) <= 0.01 * 1.15
 
 
+SUMS = {**BOX, "refit_sums": True, "gain_refit": 0.5, "refit_count": 2}
+
+
+def test_refit_sums_fits_again_every_gain_refit_on_the_whole_response():
+    """refit_sums with refit_count = 2: three fits, gain_refit apart (one sample either way); noise-free the last,
+    on the response since it arrived (1.5 s), is within 0.5 % of the plant's K_b factor."""
+    for delay, kb in ((1.855, 1.15), (3.445, 0.85)):
+        r = _run(delay, kb, SUMS, stop=delay + 4.0)
+        changes = r["time"][1:][np.diff(r["k_hat"]) != 0.0]
+        assert len(changes) == 3
+        assert np.all(np.abs(np.diff(changes) - SUMS["gain_refit"]) <= 1.5 * H)
+        assert abs(r["k_hat"][-1] - kb) <= 0.005 * kb
+
+
 def test_smooth_rescale_removes_the_input_burst_of_the_rescaled_path():
     """When the gain fit rescales the path (K_b x 1.15, L x 0.7), the DSC filter x2d lags the path's new r' by
     tau2, and the law answers the jump with the opposite bound; moving x2d with the path keeps u near the path's
@@ -98,11 +112,12 @@ def test_smooth_rescale_removes_the_input_burst_of_the_rescaled_path():
 
 
 def test_new_options_off_are_bit_identical_to_not_mentioning_them():
-    """traj_robust, gain_refit and smooth_rescale off leave the gain-estimating loop as it was, whatever the
-    parameters that only they read (gain_max, gain_max_fit, traj_margin, traj_lookahead)."""
+    """traj_robust, gain_refit, smooth_rescale and refit_sums off leave the gain-estimating loop as it was, whatever the
+    parameters that only they read (gain_max, gain_max_fit, traj_margin, traj_lookahead, refit_count)."""
     a = _run(2.65, 1.0, ESTIMATING, stop=5.0, record=("u_ref",))
     b = _run(2.65, 1.0, {**ESTIMATING, "traj_robust": False, "gain_refit": 0.0, "smooth_rescale": False,
-                         "gain_max": 1.4, "gain_max_fit": 1.2, "traj_margin": 0.3, "traj_lookahead": 2.0},
+                         "gain_max": 1.4, "gain_max_fit": 1.2, "traj_margin": 0.3, "traj_lookahead": 2.0,
+                         "refit_sums": False, "refit_count": 5},
              stop=5.0, record=("u_ref",))
     assert np.array_equal(a["y"], b["y"]) and np.array_equal(a["u"], b["u"])
 
@@ -119,22 +134,37 @@ def _step(ctrl: Fmu, plant: Fmu, t0: float, n: int) -> list[tuple[float, float]]
     return out
 
 
-def test_fmu_state_taken_while_the_governor_brakes_continues_bit_identically():
-    """A state taken while the path holds the brake (L = 3.445 s, K_b x 0.85, t = 3.5 s), restored into a fresh
-    instance, continues bit-identically through the fits."""
+def _restored_run(params: dict, before: int, after: int, check) -> None:
+    """Run L = 3.445 s, K_b x 0.85 for `before` samples, `check` the controller there, take both states, step
+    `after` samples, restore the state into a fresh controller instance and step the same again: bit-identical."""
     plant = Fmu("GlueDosingPlant", name="plant").init(dead_time=3.445, K_b=0.85 * KB)
-    ctrl = initialized_controller("HgoSmcDsc", BOX, 0.0, 10.0)
-    before = _step(ctrl, plant, 0.0, 350)
-    assert before[-1][1] == -BOX["traj_u_max"]               # braking at the restore point
+    ctrl = initialized_controller("HgoSmcDsc", params, 0.0, 10.0)
+    check(ctrl, _step(ctrl, plant, 0.0, before))
     p_state = plant.fmu.getFMUstate()
     blob = ctrl.fmu.serializeFMUstate(ctrl.fmu.getFMUstate())
-    first = _step(ctrl, plant, 3.5, 300)
+    first = _step(ctrl, plant, before * H, after)
     plant.fmu.setFMUstate(p_state)
     other = Fmu("HgoSmcDsc", name="other")
     other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(blob))
-    assert _step(other, plant, 3.5, 300) == first
+    assert _step(other, plant, before * H, after) == first
     for inst in (other, ctrl, plant):
         inst.free()
+
+
+def test_fmu_state_taken_while_the_governor_brakes_continues_bit_identically():
+    """A state taken while the path holds the brake (t = 3.5 s), restored into a fresh instance, continues
+    bit-identically through the fits."""
+    def braking(_ctrl, out):
+        assert out[-1][1] == -BOX["traj_u_max"]
+    _restored_run(BOX, 350, 300, braking)
+
+
+def test_fmu_state_taken_between_fits_with_refit_sums_continues_bit_identically():
+    """A state taken after the first fit moved the delay (the sums go on over the old candidate delays, t = 4.7 s),
+    restored into a fresh instance, continues bit-identically through the later fits."""
+    def fitted(ctrl, _out):
+        assert ctrl.get("k_hat") != 1.0                       # the first fit was made, the refits are due
+    _restored_run(SUMS, 470, 200, fitted)
 
 
 @pytest.mark.parametrize("params, words", [
@@ -144,6 +174,7 @@ def test_fmu_state_taken_while_the_governor_brakes_continues_bit_identically():
     ({"traj_robust": False, "gain_estimation": False, "gain_refit": 1.0, "smooth_rescale": False},
      ["gain_refit", "gain_estimation"]),
     ({"traj_robust": False, "gain_estimation": False, "gain_refit": 0.0}, ["smooth_rescale", "gain_estimation"]),
+    ({"refit_sums": True, "gain_refit": 0.0}, ["refit_sums", "gain_refit"]),
 ])
 def test_bad_robust_path_options_are_refused_at_initialization(params, words):
     expect_refused_at_initialization("HgoSmcDsc", {**BOX, **params}, *words)

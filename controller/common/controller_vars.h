@@ -170,7 +170,13 @@
       "first fit's, the path stays safe for until the second fit (the first fit's uncertainty; 1: none), at most " \
       "what gain_max allowed before the fit") \
     BP(smooth_rescale, 0, "With gain_estimation and trajectory: when the gain estimate rescales the path, the law's " \
-       "path filter (x2d of the DSC law) moves with it, so the input does not burst")
+       "path filter (x2d of the DSC law) moves with it, so the input does not burst") \
+    BP(refit_sums, 0, "With gain_refit: the second fit goes on with the first window's least-squares sums (in the " \
+       "rescaled model's units, on the same candidate delays), so it fits the whole response since it arrived, " \
+       "not its own window alone") \
+    IP(refit_count, 1, 1, 10, "With refit_sums: how many fits follow the first, one every gain_refit s, each on the " \
+       "sums since the response arrived (the governor of traj_robust serves until the second; later fits only " \
+       "correct the gain)")
 
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

@@ -54,6 +54,8 @@ fmi2Status estimator_check(FmuInstance *c)
                          "the flow during the fit (use delay_model = 0)");
     if (V(gain_refit) > 0.0 && V(gain_estimation) == 0.0)
         return fmu_error(c, "gain_refit = %g needs gain_estimation = true (it fits the gain a second time)", V(gain_refit));
+    if (V(refit_sums) != 0.0 && V(gain_refit) <= 0.0)
+        return fmu_error(c, "refit_sums needs gain_refit > 0 (it carries the first fit's sums into the second)");
     if (V(smooth_rescale) != 0.0 && V(gain_estimation) == 0.0)
         return fmu_error(c, "smooth_rescale needs gain_estimation = true (it acts when the gain estimate rescales the path)");
     if (!estimator_on(c)) return fmi2OK;
@@ -81,6 +83,7 @@ bool estimator_holds(const DelayEstimator *e) { return e->phase == EST_WAITING; 
 double estimator_gain_due(const FmuInstance *c, const DelayEstimator *e, double t)
 {
     if (e->phase == EST_SETTLING) return -1.0;
+    if (e->phase == EST_LEARNING && e->fits >= 2.0) return -1.0;    /* refit_count: later fits only correct */
     if (e->phase == EST_LEARNING)
         return fmax(e->t_detect + (e->fits > 0.0 ? V(gain_refit) : V(gain_window)) - t, 0.0);
     return V(traj_lookahead);
@@ -110,8 +113,22 @@ static void responded(DelayEstimator *e, double t, bool learn)
     e->phase = learn ? EST_LEARNING : EST_SETTLING;
     e->t_detect = e->t_quiet = t;
     e->s_yy = 0.0;
+    e->grid_shift = 0.0;
     for (int i = 0; i < EST_CANDIDATES; i++) e->s_ym[i] = e->s_mm[i] = 0.0;
     if (!learn) e->fits = 0.0;
+}
+
+/* refit_sums: the second window goes on with the first one's sums, the model's part in the units of the gain
+ * the first fit gave (the history was scaled by rho, so each delayed model deviation is rho times what was
+ * summed) and over the same delays (the fit moved L_hat from L_before) */
+static void refit_from_sums(DelayEstimator *e, double t, double rho, double L_before)
+{
+    e->t_detect = e->t_quiet = t;
+    e->grid_shift -= e->L_hat - L_before;
+    for (int i = 0; i < EST_CANDIDATES; i++) {
+        e->s_ym[i] *= rho;
+        e->s_mm[i] *= rho * rho;
+    }
 }
 
 static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
@@ -173,13 +190,15 @@ static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
     case EST_LEARNING: {        /* hp y(t) ~ rho hp xm1(t - L): least squares in rho for each candidate L (a gain */
         e->s_yy += r * r;     /* error also shifts the level crossing); both high-passed, so no rest level enters */
         for (int i = 0; i < EST_CANDIDATES; i++) {
-            const double past = t - e->L_hat - (i - EST_HALF) * EST_DL;
+            const double past = t - e->L_hat - e->grid_shift - (i - EST_HALF) * EST_DL;
             const double dm = tr->history(c, 0, past) - tr->history(c, 3, past);
             e->s_ym[i] += r * dm;
             e->s_mm[i] += dm * dm;
         }
         if (t - e->t_detect >= (e->fits > 0.0 ? V(gain_refit) : V(gain_window))) {
             int best = -1;
+            double rho = 1.0;
+            const double L_before = e->L_hat;
             const bool gain = V(gain_estimation) != 0.0;
             double res[EST_CANDIDATES];
             for (int i = 0; i < EST_CANDIDATES; i++) {        /* the residual with rho fitted, or with rho = 1 */
@@ -193,14 +212,15 @@ static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
                     const double den = res[best - 1] - 2.0 * res[best] + res[best + 1];
                     if (den > 0.0) shift += clamp(0.5 * (res[best - 1] - res[best + 1]) / den, -0.5, 0.5);
                 }
-                const double L = clamp(e->L_hat + shift * EST_DL, V(L_min), V(L_max));
+                const double L = clamp(e->L_hat + e->grid_shift + shift * EST_DL, V(L_min), V(L_max));
                 if (tr->volume) e->V_hat = fmax(e->V_hat + tr->q_now * (L - e->L_hat) / 60.0, 0.0);
                 e->L_hat = L;
                 if (!gain) {                     /* delay_refine: the predictor goes on with the refined delay */
                     responded(e, t, false);
                     break;
                 }
-                const double k = clamp(e->k_hat * e->s_ym[best] / e->s_mm[best], 0.5, 2.0), rho = k / e->k_hat;
+                const double k = clamp(e->k_hat * e->s_ym[best] / e->s_mm[best], 0.5, 2.0);
+                rho = k / e->k_hat;
                 tr->rescale(c, rho, e->m_rest);    /* the model's response so far, as the plant's gain makes it */
                 e->lp_m = e->m_rest + rho * (e->lp_m - e->m_rest);
                 /* the disturbance estimate at rest in the units of the new gain: at rest the model holds
@@ -210,9 +230,11 @@ static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
                 e->k_hat = k;
                 place_observer(c, e, t, tr);
             }
-            if (e->fits == 0.0 && V(gain_refit) > 0.0) {    /* gain_refit: a second window from here, */
-                responded(e, t, true);                      /* on the rescaled history (issue 31) */
-                e->fits = 1.0;
+            const double refits = V(refit_sums) != 0.0 ? V(refit_count) : 1.0;
+            if (V(gain_refit) > 0.0 && e->fits < refits) {  /* gain_refit: a second window from here, */
+                if (V(refit_sums) != 0.0) refit_from_sums(e, t, rho, L_before);
+                else responded(e, t, true);                 /* on the rescaled history (issue 31) */
+                e->fits += 1.0;
                 break;
             }
             responded(e, t, false);
@@ -238,8 +260,8 @@ bool estimator_valid(const DelayEstimator *e, double t_state)
                        e->phase == EST_LEARNING;
     return phase && (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
            fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 && e->V_hat >= 0.0 &&
-           e->k_hat >= 0.5 && e->k_hat <= 2.0 && (e->fits == 0.0 || e->fits == 1.0) &&
-           (e->k_start == 0.0 || (e->k_start >= 0.5 && e->k_start <= 2.0)) &&
+           e->k_hat >= 0.5 && e->k_hat <= 2.0 && e->fits >= 0.0 && e->fits <= 11.0 && e->fits == floor(e->fits) &&
+           (e->k_start == 0.0 || (e->k_start >= 0.5 && e->k_start <= 2.0)) && fabs(e->grid_shift) <= 1e3 &&
            (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
 }
 

@@ -33,6 +33,8 @@ typedef struct {
     double s_ym[EST_CANDIDATES], s_mm[EST_CANDIDATES];   /* per candidate delay */
     double fits;          /* gain fits made on this move (gain_refit: a second one over the next window) */
     double k_start;       /* k_hat when the move was timed (the units of d_rest) */
+    double grid_shift;    /* refit_sums: the candidate delays are L_hat + grid_shift + (i - EST_HALF) EST_DL, so
+                           * that after the first fit moved L_hat the sums go on over the same delays (else 0) */
 } DelayEstimator;
 
 /* what the estimator needs of the predictor: delay_model 1 (plug flow): the model's pumped volume now, its

@@ -113,12 +113,16 @@ def model_seeds(model: str) -> dict[str, bytes]:
         seen[kind] += 1
     if not all(n in index for n in ("traj_robust", "yd", "y")):
         return {}
-    setup = b"".join(set_value(*index[n], float(x)) for n, x in ADAPTIVE.items() if n in index)  # tau2/3: DSC
     y = index["y"]
-    return {"adaptive_box": instantiate() + setup + set_value(*index["yd"], 10.0) + init() + step(15, 2)
-            + state(0) + set_value(*y, 0.2) + step(5, 2) + set_value(*y, 1.0) + step(10, 2) + set_value(*y, 3.0)
-            + step(20, 2) + set_value(*y, 6.0) + step(20, 2) + state(0, 1) + state(1, 1) + get_all()
-            + serialize_flip(300, 0x01, 1) + step(20, 2)}
+
+    def run(params: dict) -> bytes:
+        setup = b"".join(set_value(*index[n], float(x)) for n, x in params.items() if n in index)  # tau2/3: DSC
+        return (instantiate() + setup + set_value(*index["yd"], 10.0) + init() + step(15, 2)
+                + state(0) + set_value(*y, 0.2) + step(5, 2) + set_value(*y, 1.0) + step(10, 2) + set_value(*y, 3.0)
+                + step(20, 2) + set_value(*y, 6.0) + step(20, 2) + state(0, 1) + state(1, 1) + get_all()
+                + serialize_flip(300, 0x01, 1) + step(20, 2))
+    # adaptive_sums: the refits on the first window's sums (refit_sums, refit_count; issue 31)
+    return {"adaptive_box": run(ADAPTIVE), "adaptive_sums": run({**ADAPTIVE, "refit_sums": 1, "refit_count": 3})}
 
 
 def seeds(model: str) -> dict[str, bytes]:
