@@ -1,32 +1,38 @@
 """The nominal plant's settling floor while the whole combined box must hold its own targets (issue 31).
 
-    python -m harness.tune.joint_floor --first 1.0 --exact 1.4
-    python -m harness.tune.joint_floor --first 1.0 --first-sd 2 --exact 2.0 --seen 0.3
+    python -m harness.tune.joint_floor --exact 1.0
+    python -m harness.tune.joint_floor --known 1.0:4.04 --exact 1.5
+    python -m harness.tune.joint_floor --cramer-rao 0.8,1.0,1.2,1.4,1.6,1.8,2.0 --sds 2
 
 `harness.tune.floor` bounds the worst plant of the box. This bounds the nominal one (gain factor 1 at the
 nominal delay) when every other plant of the box must still settle by L + `--box-settle` within `--box-overshoot`:
 the smallest T such that inputs exist that settle the nominal plant by L + T with overshoot <= `--overshoot` and
 every other plant by its L + box-settle. What the controller knows decides which plants share an input:
 - the delay: until the nominal plant's response is `--seen` s old, the input is the same as for the longest delay
-  (`--long-delay`), whose plants learn their gain `--first` s after their own response (exactly: optimistic);
-- the gain at the nominal delay, in two stages: `--first` s after the response it is known only to within
-  `--first-sd` Cramer-Rao standard deviations (the bound of `floor --gain-information` for that window), so the
-  nominal plant shares its input with the gain that far above it (or below: both cases are branches), and
-  `--exact` s after the response it is known exactly. The other gains of the box are told exactly at `--first`.
+  (`--long-delay`), whose plants learn their gain exactly when the nominal plant's first estimate comes after
+  their own response;
+- the gain at the nominal delay: before the first `--known` stage nothing; from each stage T:E on it is known to
+  within +-E, so the nominal plant shares its input with the gain 2E away (above, or below: two branches) until
+  a lower error tells them apart; exactly from `--exact`. The box's other gains are told exactly at the first
+  stage. `--cramer-rao T0,..,Tn` grants over [Ti, Ti+1) the error of `--sds` Cramer-Rao standard deviations of
+  the window Ti+1 (`floor --gain-information`: the better end, for the full input) and exact from Tn.
 Every plant is the linear cascade of GlueDosingPlant's three lags (as in harness.tune.floor), so a band that
 holds for two gains sharing an input holds for every gain between them. Sharing fewer inputs than a real
-controller must only lowers the floor: the result is a lower bound for any controller whose gain estimate is
-no better than that at `--first` and not exact before `--exact`.
+controller must only lowers the floor: the result is a lower bound for any controller that knows no more, and
+with --cramer-rao, for one whose estimate may be that many standard deviations off (it is, in a few runs of
+every hundred at 2 sd).
 """
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import scipy.optimize
+import scipy.sparse
 
 from ..core.errors import HarnessError
 from .floor import DEFAULT_FMU, Lags, Move, gain_information, plant_lags
@@ -34,12 +40,13 @@ from .floor import DEFAULT_FMU, Lags, Move, gain_information, plant_lags
 
 @dataclass(frozen=True)
 class Knowledge:
-    """When the controller can tell plants apart (seconds after the nominal plant's first response)."""
+    """What the controller knows when (seconds after the nominal plant's first response): from known[i][0] the
+    gain to within +-known[i][1] (relative, errors falling), exactly from `exact`; the nominal delay is told
+    from the long one at `seen`."""
 
-    first: float          # the gain known to within +-first_error (relative) ...
-    first_error: float
-    exact: float          # ... and exactly from here
-    seen: float = 0.3     # the nominal delay told from the long one
+    known: tuple[tuple[float, float], ...]
+    exact: float
+    seen: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -77,21 +84,28 @@ class _Programme:
         self.plants.append((gain, delay, segments, settle, overshoot))
 
     def feasible(self) -> bool:
+        """Whether the linear programme has a solution (HiGHS, sparse: each plant sees only its segments)."""
         offsets = np.cumsum([0] + [b - a for a, b in self.segments])
-        step, a_rows, b_rows = self.move.y1 - self.move.y0, [], []
+        step, blocks, rhs = self.move.y1 - self.move.y0, [], []
         for gain, delay, segs, settle, overshoot in self.plants:
             d = int(round(delay / self.h))
             rows = np.arange(d + self.check, self.n + 1, self.check)
-            block = np.zeros((len(rows), offsets[-1]))
+            r_idx, c_idx, vals = [], [], []
             for s in segs:
                 a, b = self.segments[s]
-                for r, i in enumerate(rows):                       # output at i from inputs j < i - d
-                    j = np.arange(a, min(b, i - d))
-                    block[r, offsets[s] + j - a] = gain * self.p[i - d - j]
-            late = rows * self.h >= settle - 1e-9
-            a_rows += [block, -block[late]]
-            b_rows += [np.full(len(rows), step * (1 + overshoot)), np.full(int(late.sum()), -step * (1 - self.move.band))]
-        res = scipy.optimize.linprog(np.zeros(offsets[-1]), A_ub=np.vstack(a_rows), b_ub=np.concatenate(b_rows),
+                j = np.arange(a, b)
+                lag = rows[:, None] - d - j[None, :]              # output at i from inputs j < i - d
+                rr, cc = np.nonzero(lag > 0)
+                r_idx.append(rr)
+                c_idx.append(offsets[s] + cc)
+                vals.append(gain * self.p[lag[rr, cc]])
+            block = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(r_idx), np.concatenate(c_idx))),
+                                            shape=(len(rows), int(offsets[-1])))
+            late = np.nonzero(rows * self.h >= settle - 1e-9)[0]
+            blocks += [block, -block[late]]
+            rhs += [np.full(len(rows), step * (1 + overshoot)), np.full(len(late), -step * (1 - self.move.band))]
+        res = scipy.optimize.linprog(np.zeros(offsets[-1]), A_ub=scipy.sparse.vstack(blocks, format="csr"),
+                                     b_ub=np.concatenate(rhs),
                                      bounds=[(self.move.u_min, self.move.u_max)] * int(offsets[-1]), method="highs")
         return res.status == 0
 
@@ -102,21 +116,26 @@ def nominal_feasible(lags: Lags, move: Move, box: Box, know: Knowledge, settle: 
     L0, L1 = box.delay, box.long_delay
     lp = _Programme(lags, move, h, max(L0, L1) + tail, check)
     seen = L0 + know.seen                       # nothing is told apart before the nominal delay is
-    first, exact = max(L0 + know.first, seen), max(L0 + know.exact, seen)
+    exact = max(L0 + know.exact, seen)
+    times = [min(max(L0 + t, seen), exact) for t, _ in know.known] + [exact]
     shared = lp.segment(0.0, seen)
-    # the nominal delay: every gain until the first estimate, then the two edges of its interval until exact
-    near = lp.segment(seen, first)
-    if know.first_error > 0:      # the estimate at an edge: the nominal gain and the one 2 errors beyond it
-        for edge in (1.0 + 2.0 * know.first_error, 1.0 - 2.0 * know.first_error):
-            branch = lp.segment(first, exact)
-            lp.plant(1.0, L0, [shared, near, branch, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
-            lp.plant(edge, L0, [shared, near, branch, lp.segment(exact)], L0 + box.settle, box.overshoot)
-    else:
-        lp.plant(1.0, L0, [shared, near, lp.segment(first)], L0 + settle, box.nominal_overshoot)
-    for k in box.gains:
-        lp.plant(k, L0, [shared, near, lp.segment(first)], L0 + box.settle, box.overshoot)
+    near = lp.segment(seen, times[0])           # the nominal delay, every gain until the first estimate
+    if not know.known:
+        lp.plant(1.0, L0, [shared, near, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
+    spread = max((abs(k - 1.0) for k in box.gains), default=math.inf)   # edges beyond the box need no target
+    for sign in ((1.0, -1.0) if know.known else ()):
+        # the estimate at an edge of its interval: the nominal plant shares its input with the gain two errors
+        # away while that error holds (a lower error tells them apart), then the next stage's edge, ...
+        chain = [lp.segment(times[i], times[i + 1]) for i in range(len(know.known))]
+        lp.plant(1.0, L0, [shared, near, *chain, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
+        for i, (_, error) in enumerate(know.known):
+            if 2.0 * error < spread:
+                lp.plant(1.0 + sign * 2.0 * error, L0, [shared, near, *chain[:i + 1], lp.segment(times[i + 1])],
+                         L0 + box.settle, box.overshoot)
+    for k in box.gains:                         # the box's own gains: told exactly at the first estimate
+        lp.plant(k, L0, [shared, near, lp.segment(times[0])], L0 + box.settle, box.overshoot)
     if L1 > L0:       # the long delay: its gains share the input until their own first estimate (exact)
-        told = max(L1 + know.first, seen)
+        told = max(L1 + (know.known[0][0] if know.known else know.exact), seen)
         far = lp.segment(seen, told)
         for k in (1.0,) + box.gains:
             lp.plant(k, L1, [shared, far, lp.segment(told)], L1 + box.settle, box.overshoot)
@@ -141,6 +160,22 @@ def nominal_floor(lags: Lags, move: Move, box: Box, know: Knowledge, h: float = 
     return hi
 
 
+def cramer_rao_knowledge(lags: Lags, move: Move, times: list[float], sds: float, noise_sd: float, h: float,
+                         seen: float) -> Knowledge:
+    """Knowledge no better than `sds` Cramer-Rao standard deviations: over [t_i, t_i+1) the error of t_i+1 (the
+    better end), exactly from the last time, so that the floor stays a lower bound."""
+    errors = [sds * gain_information(lags, move.u_max, t, noise_sd, h)[0] for t in times[1:]]
+    return Knowledge(tuple(zip(times[:-1], errors)), times[-1], seen)
+
+
+def _known(text: str) -> tuple[float, float]:
+    t, _, e = text.partition(":")
+    try:
+        return float(t), float(e) / 100.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected TIME:ERROR_PERCENT, e.g. 1.0:4.04") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line: print the nominal plant's floor under the box's targets."""
     ap = argparse.ArgumentParser(prog="python -m harness.tune.joint_floor", description=__doc__.split("\n\n")[0])
@@ -152,9 +187,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--box-settle", type=float, default=6.8, help="every other plant settles by its L + this (s)")
     ap.add_argument("--box-overshoot", type=float, default=2.0, help="their overshoot bound (%%)")
     ap.add_argument("--overshoot", type=float, default=0.5, help="the nominal plant's overshoot bound (%%)")
-    ap.add_argument("--first", type=float, required=True, help="the first gain estimate, s after the response")
-    ap.add_argument("--first-sd", type=float, default=0.0, help="its error in Cramer-Rao sd of that window (0: exact)")
-    ap.add_argument("--exact", type=float, help="the gain known exactly, s after the response (default --first)")
+    ap.add_argument("--known", type=_known, action="append", metavar="T:E",
+                    help="from T s after the response the gain is known to +-E %% (repeat, E falling)")
+    ap.add_argument("--exact", type=float, help="the gain known exactly from this many s after the response")
+    ap.add_argument("--cramer-rao", metavar="T0,T1,..", help="instead of --known/--exact: over [Ti, Ti+1) the "
+                    "gain known to --sds Cramer-Rao sd of Ti+1, exactly from the last time")
+    ap.add_argument("--sds", type=float, default=2.0, help="with --cramer-rao: how many sd (default 2)")
     ap.add_argument("--seen", type=float, default=0.3, help="the nominal delay told from the long one, s after "
                     "the response")
     ap.add_argument("--noise-sd", type=float, default=0.01, help="measurement noise sd per sample (L/min)")
@@ -162,21 +200,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", type=int, default=2, help="check the band every CHECK samples (lower bound)")
     a = ap.parse_args(argv)
     try:
-        exact = a.first if a.exact is None else a.exact
-        if not (a.seen >= 0.0 and 0.0 <= a.first <= exact):
-            raise HarnessError(f"need 0 <= --seen, 0 <= --first <= --exact (got {a.seen}, {a.first}, {exact})")
         lags = plant_lags(a.fmu)
         move = Move(0.0, a.y1)
-        sd = gain_information(lags, move.u_max, a.first, a.noise_sd, a.step)[0] if a.first_sd > 0 else 0.0
-        error = a.first_sd * sd
+        if a.cramer_rao:
+            times = [float(t) for t in a.cramer_rao.split(",")]
+            know = cramer_rao_knowledge(lags, move, times, a.sds, a.noise_sd, a.step, a.seen)
+        elif a.exact is not None:
+            know = Knowledge(tuple(a.known or ()), a.exact, a.seen)
+        else:
+            raise HarnessError("give --exact (with --known stages before it) or --cramer-rao")
+        times = [t for t, _ in know.known] + [know.exact]
+        errors = [e for _, e in know.known]
+        if know.seen < 0 or times != sorted(times) or times[0] < 0 or errors != sorted(errors, reverse=True) \
+                or any(e <= 0 for e in errors):
+            raise HarnessError(f"the knowledge must come in order and firm up: --seen >= 0, times rising to --exact, "
+                               f"errors > 0 falling (got times {times}, errors {errors})")
         box = Box(a.delay, a.long_delay, tuple(a.gain or (0.85, 1.15)), a.box_settle, a.box_overshoot / 100,
                   a.overshoot / 100)
-        t = nominal_floor(lags, move, box, Knowledge(a.first, error, exact, a.seen), a.step, check=a.check)
-    except HarnessError as e:
+        t = nominal_floor(lags, move, box, know, a.step, check=a.check)
+    except (HarnessError, ValueError) as e:
         print(f"harness: error: {e}", file=sys.stderr)
         return 2
+    stages = ", ".join(f"+-{100 * e:.2f} % from L + {s:g} s" for s, e in know.known)
     print(f"nominal plant (K_b x 1, L = {a.delay:g} s), the box held to L + {a.box_settle:g} s and {a.box_overshoot:g} %, "
-          f"gain +-{100 * error:.2f} % at L + {a.first:g} s, exact at L + {exact:g} s, delay told at L + {a.seen:g} s: "
+          f"gain {stages + ', ' if stages else ''}exact from L + {know.exact:g} s, delay told at L + {know.seen:g} s: "
           f"floor L + {t:.2f} s = {a.delay + t:.2f} s at <= {a.overshoot:g} % (band checked every {a.check} samples)")
     return 0
 
