@@ -160,11 +160,28 @@ def test_fmu_state_taken_while_the_governor_brakes_continues_bit_identically():
 
 
 def test_fmu_state_taken_between_fits_with_refit_sums_continues_bit_identically():
-    """A state taken after the first fit moved the delay (the sums go on over the old candidate delays, t = 4.7 s),
-    restored into a fresh instance, continues bit-identically through the later fits."""
+    """A state taken after the second fit (t = 5.2 s: the sums go on over the first fit's candidate delays, the
+    third fit is due), restored into a fresh instance, continues bit-identically through the last fit."""
+    k_hat = _run(3.445, 0.85, SUMS, stop=5.2, record=("k_hat",))["k_hat"]
+    assert np.count_nonzero(np.diff(k_hat)) == 2              # two fits before the state is taken
     def fitted(ctrl, _out):
-        assert ctrl.get("k_hat") != 1.0                       # the first fit was made, the refits are due
-    _restored_run(SUMS, 470, 200, fitted)
+        assert ctrl.get("k_hat") != 1.0
+    _restored_run(SUMS, 520, 200, fitted)
+
+
+def test_refit_sums_firms_the_estimate_up_under_noise():
+    """Noise sd 0.01 (the scenario's), nominal plant, seeds 1-8: the last fit on the whole response since it
+    arrived (1.5 s) is closer to the plant's factor 1 than the second fit over its own 0.5 s window alone (the
+    least-squares variance falls with the data; measured rms 0.28 % against 1.05 %)."""
+    def rms(ctrl: dict) -> float:
+        errors = []
+        for seed in range(1, 9):
+            r = closed_loop("HgoSmcDsc", 6.0, H, plant_params={"dead_time": 2.65, "K_b": KB, "noise_sd": 0.01,
+                                                               "noise_period": H, "noise_seed": seed},
+                            ctrl_params=ctrl, record=("k_hat",))
+            errors.append(r["k_hat"][-1] - 1.0)
+        return float(np.sqrt(np.mean(np.square(errors))))
+    assert rms(SUMS) < 0.7 * rms({**SUMS, "refit_sums": False})
 
 
 @pytest.mark.parametrize("params, words", [
@@ -175,6 +192,7 @@ def test_fmu_state_taken_between_fits_with_refit_sums_continues_bit_identically(
      ["gain_refit", "gain_estimation"]),
     ({"traj_robust": False, "gain_estimation": False, "gain_refit": 0.0}, ["smooth_rescale", "gain_estimation"]),
     ({"refit_sums": True, "gain_refit": 0.0}, ["refit_sums", "gain_refit"]),
+    ({"refit_sums": True, "delay_model": 1}, ["refit_sums", "delay_model = 1"]),
 ])
 def test_bad_robust_path_options_are_refused_at_initialization(params, words):
     expect_refused_at_initialization("HgoSmcDsc", {**BOX, **params}, *words)

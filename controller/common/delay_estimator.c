@@ -54,6 +54,9 @@ fmi2Status estimator_check(FmuInstance *c)
                          "the flow during the fit (use delay_model = 0)");
     if (V(gain_refit) > 0.0 && V(gain_estimation) == 0.0)
         return fmu_error(c, "gain_refit = %g needs gain_estimation = true (it fits the gain a second time)", V(gain_refit));
+    if (V(refit_sums) != 0.0 && V(delay_model) == 1.0)
+        return fmu_error(c, "refit_sums keeps its sums on fixed candidate delays; with delay_model = 1 the plug-flow "
+                         "delay moves with the flow between the fits (use delay_model = 0)");
     if (V(refit_sums) != 0.0 && V(gain_refit) <= 0.0)
         return fmu_error(c, "refit_sums needs gain_refit > 0 (it carries the first fit's sums into the second)");
     if (V(smooth_rescale) != 0.0 && V(gain_estimation) == 0.0)
@@ -260,7 +263,7 @@ bool estimator_valid(const DelayEstimator *e, double t_state)
                        e->phase == EST_LEARNING;
     return phase && (e->sampled == 0.0 || e->sampled == 1.0) && (e->pending == 0.0 || e->pending == 1.0) &&
            fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 && e->V_hat >= 0.0 &&
-           e->k_hat >= 0.5 && e->k_hat <= 2.0 && e->fits >= 0.0 && e->fits <= 11.0 && e->fits == floor(e->fits) &&
+           e->k_hat >= 0.5 && e->k_hat <= 2.0 && e->fits >= 0.0 && e->fits <= 10.0 && e->fits == floor(e->fits) &&
            (e->k_start == 0.0 || (e->k_start >= 0.5 && e->k_start <= 2.0)) && fabs(e->grid_shift) <= 1e3 &&
            (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
 }

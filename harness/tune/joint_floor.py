@@ -1,26 +1,25 @@
-"""The nominal plant's settling floor while the whole combined box must hold its own targets (issue 31).
+"""The nominal plant's settling floor while the other gains of the combined box hold their targets (issue 31).
 
     python -m harness.tune.joint_floor --exact 1.0
     python -m harness.tune.joint_floor --known 1.0:4.04 --exact 1.5
-    python -m harness.tune.joint_floor --cramer-rao 0.8,1.0,1.2,1.4,1.6,1.8,2.0 --sds 2
+    python -m harness.tune.joint_floor --cramer-rao 0.6,0.8,1.0,1.2,1.4,1.6,1.8,2.0,2.4,3.0 --sds 2
 
 `harness.tune.floor` bounds the worst plant of the box. This bounds the nominal one (gain factor 1 at the
-nominal delay) when every other plant of the box must still settle by L + `--box-settle` within `--box-overshoot`:
-the smallest T such that inputs exist that settle the nominal plant by L + T with overshoot <= `--overshoot` and
-every other plant by its L + box-settle. What the controller knows decides which plants share an input:
-- the delay: until the nominal plant's response is `--seen` s old, the input is the same as for the longest delay
-  (`--long-delay`), whose plants learn their gain exactly when the nominal plant's first estimate comes after
-  their own response;
-- the gain at the nominal delay: before the first `--known` stage nothing; from each stage T:E on it is known to
-  within +-E, so the nominal plant shares its input with the gain 2E away (above, or below: two branches) until
-  a lower error tells them apart; exactly from `--exact`. The box's other gains are told exactly at the first
+delay L) when the box's other gains (`--gain`, default 0.85 and 1.15) at that delay must still settle by
+L + `--box-settle` within `--box-overshoot`: the nominal plant cannot settle by L + `lo` (no input does it with
+overshoot <= `--overshoot` while the others hold theirs) and can by L + `hi`, `hi - lo` = the resolution.
+What the controller knows decides which plants share an input (times in s after the first response):
+- nothing before `--seen` (the response must be seen first);
+- from each stage T:E of `--known` on, the gain to within +-E: the nominal plant shares its input with the gain
+  2E away (above, or below: two branches) until a lower error tells them apart (a gain outside the box's range
+  on that side needs no target); exactly from `--exact`. The box's other gains are told exactly at the first
   stage. `--cramer-rao T0,..,Tn` grants over [Ti, Ti+1) the error of `--sds` Cramer-Rao standard deviations of
   the window Ti+1 (`floor --gain-information`: the better end, for the full input) and exact from Tn.
 Every plant is the linear cascade of GlueDosingPlant's three lags (as in harness.tune.floor), so a band that
 holds for two gains sharing an input holds for every gain between them. Sharing fewer inputs than a real
-controller must only lowers the floor: the result is a lower bound for any controller that knows no more, and
-with --cramer-rao, for one whose estimate may be that many standard deviations off (it is, in a few runs of
-every hundred at 2 sd).
+controller must only lowers the floor: `lo` is a lower bound for any controller that knows no more, and with
+--cramer-rao for one whose estimate may be that many standard deviations off (at 2 sd, about 1 run in 22). The
+delay and the times are taken on the grid of the step h.
 """
 from __future__ import annotations
 
@@ -40,9 +39,8 @@ from .floor import DEFAULT_FMU, Lags, Move, gain_information, plant_lags
 
 @dataclass(frozen=True)
 class Knowledge:
-    """What the controller knows when (seconds after the nominal plant's first response): from known[i][0] the
-    gain to within +-known[i][1] (relative, errors falling), exactly from `exact`; the nominal delay is told
-    from the long one at `seen`."""
+    """What the controller knows when (s after the first response): from known[i][0] the gain to within
+    +-known[i][1] (relative, errors falling), exactly from `exact`, nothing before `seen`."""
 
     known: tuple[tuple[float, float], ...]
     exact: float
@@ -51,12 +49,11 @@ class Knowledge:
 
 @dataclass(frozen=True)
 class Box:
-    """The combined box's plants other than the nominal one and their targets."""
+    """The combined box's gains other than the nominal one at the nominal plant's delay, and the targets."""
 
     delay: float = 2.65
-    long_delay: float = 3.445
     gains: tuple[float, ...] = (0.85, 1.15)
-    settle: float = 6.8          # s after each plant's delay
+    settle: float = 6.8          # s after the delay
     overshoot: float = 0.02
     nominal_overshoot: float = 0.005
 
@@ -113,42 +110,37 @@ class _Programme:
 def nominal_feasible(lags: Lags, move: Move, box: Box, know: Knowledge, settle: float, h: float = 0.01,
                      tail: float = 10.0, check: int = 2) -> bool:
     """Whether inputs settle the nominal plant by box.delay + settle while the box holds its targets."""
-    L0, L1 = box.delay, box.long_delay
-    lp = _Programme(lags, move, h, max(L0, L1) + tail, check)
-    seen = L0 + know.seen                       # nothing is told apart before the nominal delay is
+    L0 = box.delay
+    lp = _Programme(lags, move, h, L0 + tail, check)
+    seen = L0 + know.seen                       # nothing is told apart before the response is seen
     exact = max(L0 + know.exact, seen)
     times = [min(max(L0 + t, seen), exact) for t, _ in know.known] + [exact]
-    shared = lp.segment(0.0, seen)
-    near = lp.segment(seen, times[0])           # the nominal delay, every gain until the first estimate
+    shared = lp.segment(0.0, times[0])          # every gain until the first estimate
     if not know.known:
-        lp.plant(1.0, L0, [shared, near, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
-    spread = max((abs(k - 1.0) for k in box.gains), default=math.inf)   # edges beyond the box need no target
+        lp.plant(1.0, L0, [shared, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
     for sign in ((1.0, -1.0) if know.known else ()):
         # the estimate at an edge of its interval: the nominal plant shares its input with the gain two errors
         # away while that error holds (a lower error tells them apart), then the next stage's edge, ...
+        reach = max((sign * (k - 1.0) for k in box.gains), default=0.0)   # the box's range on this side
         chain = [lp.segment(times[i], times[i + 1]) for i in range(len(know.known))]
-        lp.plant(1.0, L0, [shared, near, *chain, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
+        lp.plant(1.0, L0, [shared, *chain, lp.segment(exact)], L0 + settle, box.nominal_overshoot)
         for i, (_, error) in enumerate(know.known):
-            if 2.0 * error < spread:
-                lp.plant(1.0 + sign * 2.0 * error, L0, [shared, near, *chain[:i + 1], lp.segment(times[i + 1])],
+            if 2.0 * error <= reach:
+                lp.plant(1.0 + sign * 2.0 * error, L0, [shared, *chain[:i + 1], lp.segment(times[i + 1])],
                          L0 + box.settle, box.overshoot)
     for k in box.gains:                         # the box's own gains: told exactly at the first estimate
-        lp.plant(k, L0, [shared, near, lp.segment(times[0])], L0 + box.settle, box.overshoot)
-    if L1 > L0:       # the long delay: its gains share the input until their own first estimate (exact)
-        told = max(L1 + (know.known[0][0] if know.known else know.exact), seen)
-        far = lp.segment(seen, told)
-        for k in (1.0,) + box.gains:
-            lp.plant(k, L1, [shared, far, lp.segment(told)], L1 + box.settle, box.overshoot)
+        lp.plant(k, L0, [shared, lp.segment(times[0])], L0 + box.settle, box.overshoot)
     return lp.feasible()
 
 
-def nominal_floor(lags: Lags, move: Move, box: Box, know: Knowledge, h: float = 0.01, tail: float = 10.0,
-                  check: int = 2, resolution: float = 0.02) -> float:
-    """The smallest settling (s after the nominal delay, to `resolution`) the nominal plant can reach; inf if
-    the box's targets cannot all be held. With check C > 1 the band is checked every C samples (a lower bound)."""
+def nominal_bracket(lags: Lags, move: Move, box: Box, know: Knowledge, h: float = 0.01, tail: float = 10.0,
+                    check: int = 2, resolution: float = 0.02) -> tuple[float, float]:
+    """(lo, hi), s after the delay: the nominal plant cannot settle by lo and can by hi (hi - lo <= resolution);
+    (box.settle, inf) if it cannot even by L + box.settle. With check C > 1 the band is checked every C
+    samples (a lower bound still)."""
     lo, hi = 0.0, box.settle
     if not nominal_feasible(lags, move, box, know, hi, h, tail, check):
-        return float("inf")
+        return box.settle, float("inf")
     while hi - lo > resolution + 1e-9:
         mid = round((lo + hi) / 2 / resolution) * resolution
         if mid <= lo or mid >= hi:
@@ -157,7 +149,13 @@ def nominal_floor(lags: Lags, move: Move, box: Box, know: Knowledge, h: float = 
             hi = mid
         else:
             lo = mid
-    return hi
+    return lo, hi
+
+
+def nominal_floor(lags: Lags, move: Move, box: Box, know: Knowledge, h: float = 0.01, tail: float = 10.0,
+                  check: int = 2, resolution: float = 0.02) -> float:
+    """The earliest settling found feasible (the upper end of nominal_bracket); inf if none by L + box.settle."""
+    return nominal_bracket(lags, move, box, know, h, tail, check, resolution)[1]
 
 
 def cramer_rao_knowledge(lags: Lags, move: Move, times: list[float], sds: float, noise_sd: float, h: float,
@@ -176,15 +174,39 @@ def _known(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(f"{text!r}: expected TIME:ERROR_PERCENT, e.g. 1.0:4.04") from None
 
 
+def _knowledge(a: argparse.Namespace, lags: Lags, move: Move) -> Knowledge:
+    """The --known/--exact or --cramer-rao knowledge, checked: in order, firming up, nothing before --seen."""
+    if a.cramer_rao and (a.known or a.exact is not None):
+        raise HarnessError("--cramer-rao sets the knowledge itself: give it or --known/--exact, not both")
+    if a.cramer_rao:
+        try:
+            times = [float(t) for t in a.cramer_rao.split(",")]
+        except ValueError:
+            raise HarnessError(f"--cramer-rao {a.cramer_rao!r}: expected times T0,T1,.. in s") from None
+        if len(times) < 2 or times != sorted(set(times)) or times[0] <= 0:
+            raise HarnessError(f"--cramer-rao {a.cramer_rao!r}: at least two times, rising, above 0")
+        know = cramer_rao_knowledge(lags, move, times, a.sds, a.noise_sd, a.step, a.seen)
+    elif a.exact is not None:
+        know = Knowledge(tuple(a.known or ()), a.exact, a.seen)
+    else:
+        raise HarnessError("give --exact (with --known stages before it) or --cramer-rao")
+    times = [t for t, _ in know.known] + [know.exact]
+    errors = [e for _, e in know.known]
+    if know.seen < 0 or times != sorted(times) or times[0] < know.seen or errors != sorted(errors, reverse=True) \
+            or any(e <= 0 for e in errors):
+        raise HarnessError(f"the knowledge must come in order and firm up: times from --seen {know.seen:g} rising "
+                           f"to --exact, errors > 0 falling (got times {times}, errors {errors})")
+    return know
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Command line: print the nominal plant's floor under the box's targets."""
+    """Command line: print the nominal plant's floor under the box's targets (exit 1 if it has none)."""
     ap = argparse.ArgumentParser(prog="python -m harness.tune.joint_floor", description=__doc__.split("\n\n")[0])
     ap.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the plant FMU whose lags are used")
-    ap.add_argument("--to", dest="y1", type=float, default=10.0, help="setpoint (L/min) from rest")
-    ap.add_argument("--delay", type=float, default=2.65, help="the nominal dead time (s)")
-    ap.add_argument("--long-delay", type=float, default=3.445, help="the longest dead time of the box (s)")
+    ap.add_argument("--to", dest="y1", type=float, default=10.0, help="setpoint (L/min) from rest, > 0")
+    ap.add_argument("--delay", type=float, default=2.65, help="the dead time (s)")
     ap.add_argument("--gain", type=float, action="append", help="the box's other K_b factors (default 0.85, 1.15)")
-    ap.add_argument("--box-settle", type=float, default=6.8, help="every other plant settles by its L + this (s)")
+    ap.add_argument("--box-settle", type=float, default=6.8, help="every other gain settles by L + this (s, < 10)")
     ap.add_argument("--box-overshoot", type=float, default=2.0, help="their overshoot bound (%%)")
     ap.add_argument("--overshoot", type=float, default=0.5, help="the nominal plant's overshoot bound (%%)")
     ap.add_argument("--known", type=_known, action="append", metavar="T:E",
@@ -193,38 +215,34 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cramer-rao", metavar="T0,T1,..", help="instead of --known/--exact: over [Ti, Ti+1) the "
                     "gain known to --sds Cramer-Rao sd of Ti+1, exactly from the last time")
     ap.add_argument("--sds", type=float, default=2.0, help="with --cramer-rao: how many sd (default 2)")
-    ap.add_argument("--seen", type=float, default=0.3, help="the nominal delay told from the long one, s after "
-                    "the response")
+    ap.add_argument("--seen", type=float, default=0.3, help="nothing is told before the response is this old (s)")
     ap.add_argument("--noise-sd", type=float, default=0.01, help="measurement noise sd per sample (L/min)")
     ap.add_argument("--step", type=float, default=0.01, help="communication step h (s)")
     ap.add_argument("--check", type=int, default=2, help="check the band every CHECK samples (lower bound)")
     a = ap.parse_args(argv)
+    tail = 10.0
     try:
+        if not (a.y1 > 0 and a.step > 0 and a.check >= 1 and a.delay >= 0 and 0 < a.box_settle < tail
+                and a.sds > 0 and a.noise_sd > 0):
+            raise HarnessError(f"need --to > 0, --step > 0, --check >= 1, --delay >= 0, 0 < --box-settle < {tail:g}, "
+                               f"--sds > 0, --noise-sd > 0")
         lags = plant_lags(a.fmu)
         move = Move(0.0, a.y1)
-        if a.cramer_rao:
-            times = [float(t) for t in a.cramer_rao.split(",")]
-            know = cramer_rao_knowledge(lags, move, times, a.sds, a.noise_sd, a.step, a.seen)
-        elif a.exact is not None:
-            know = Knowledge(tuple(a.known or ()), a.exact, a.seen)
-        else:
-            raise HarnessError("give --exact (with --known stages before it) or --cramer-rao")
-        times = [t for t, _ in know.known] + [know.exact]
-        errors = [e for _, e in know.known]
-        if know.seen < 0 or times != sorted(times) or times[0] < 0 or errors != sorted(errors, reverse=True) \
-                or any(e <= 0 for e in errors):
-            raise HarnessError(f"the knowledge must come in order and firm up: --seen >= 0, times rising to --exact, "
-                               f"errors > 0 falling (got times {times}, errors {errors})")
-        box = Box(a.delay, a.long_delay, tuple(a.gain or (0.85, 1.15)), a.box_settle, a.box_overshoot / 100,
-                  a.overshoot / 100)
-        t = nominal_floor(lags, move, box, know, a.step, check=a.check)
+        know = _knowledge(a, lags, move)
+        box = Box(a.delay, tuple(a.gain or (0.85, 1.15)), a.box_settle, a.box_overshoot / 100, a.overshoot / 100)
+        lo, hi = nominal_bracket(lags, move, box, know, a.step, tail, a.check)
     except (HarnessError, ValueError) as e:
         print(f"harness: error: {e}", file=sys.stderr)
         return 2
     stages = ", ".join(f"+-{100 * e:.2f} % from L + {s:g} s" for s, e in know.known)
-    print(f"nominal plant (K_b x 1, L = {a.delay:g} s), the box held to L + {a.box_settle:g} s and {a.box_overshoot:g} %, "
-          f"gain {stages + ', ' if stages else ''}exact from L + {know.exact:g} s, delay told at L + {know.seen:g} s: "
-          f"floor L + {t:.2f} s = {a.delay + t:.2f} s at <= {a.overshoot:g} % (band checked every {a.check} samples)")
+    told = f"gain {stages + ', ' if stages else ''}exact from L + {know.exact:g} s, nothing before L + {know.seen:g} s"
+    head = (f"nominal plant (K_b x 1, L = {a.delay:g} s, <= {a.overshoot:g} %), gains "
+            f"{', '.join(f'{k:g}' for k in box.gains)} held to L + {a.box_settle:g} s and {a.box_overshoot:g} %, {told}")
+    if hi == float("inf"):
+        print(f"{head}: no input settles the nominal plant by L + {a.box_settle:g} s")
+        return 1
+    print(f"{head}: floor L + {lo:.2f} .. {hi:.2f} s = {a.delay + lo:.2f} .. {a.delay + hi:.2f} s (cannot settle "
+          f"sooner than the first; band checked every {a.check} samples)")
     return 0
 
 
