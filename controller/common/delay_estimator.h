@@ -31,7 +31,7 @@ typedef struct {
     double m_rest, d_rest;/* the model flow (its low-pass) and xhat4 when the move was timed */
     double s_yy;          /* least-squares sums of the measured against the delayed model deviation, */
     double s_ym[EST_CANDIDATES], s_mm[EST_CANDIDATES];   /* per candidate delay */
-    double fits;          /* gain fits made on this move (gain_refit: a second one over the next window) */
+    double fits;          /* gain fits made on this move (gain_refit: one more over the next window; refit_sums: refit_count more) */
     double k_start;       /* k_hat when the move was timed (the units of d_rest) */
     double grid_shift;    /* refit_sums: the candidate delays are L_hat + grid_shift + (i - EST_HALF) EST_DL, so
                            * that after the first fit moved L_hat the sums go on over the same delays (else 0) */

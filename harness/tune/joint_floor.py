@@ -67,7 +67,7 @@ class _Programme:
         self.segments: list[tuple[int, int]] = []
         self.plants: list[tuple[float, float, list[int], float, float]] = []
         if move.y0 != 0.0:
-            raise HarnessError("the joint floor starts from rest at 0 L/min (--from 0)")
+            raise HarnessError("the joint floor starts from rest at 0 L/min")
 
     def segment(self, start: float, stop: float | None = None) -> int:
         """A new input segment over [start, stop) s (to the horizon without stop)."""
