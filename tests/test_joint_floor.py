@@ -4,22 +4,17 @@ import math
 
 import pytest
 
-from harness.tune.floor import Lags, Move
-from harness.tune.joint_floor import Box, Knowledge, main, nominal_bracket, nominal_floor
+from harness.tune.floor import Move
+from harness.tune.joint_floor import Box, Knowledge, main, nominal_bracket
+from test_floor import H, LAG, on_grid      # the first-order lag y' = u - y, the grid of its analytic floors
 
-LAG = Lags((1.0,), (1.0,))          # y' = (u - y) / 1 s
-H = 0.05
 MOVE = Move(0.0, 1.0, -2.0, 2.0)
 NEVER = 2.9                          # the gain is never told exactly within the 3 s horizon
 
 
 def floor(box: Box, know: Knowledge) -> float:
-    return nominal_floor(LAG, MOVE, box, know, h=H, tail=3.0, check=1, resolution=H)
-
-
-def on_grid(t: float) -> float:
-    """The first communication point at or after t."""
-    return math.ceil(t / H - 1e-9) * H
+    """The earliest settling found feasible (inf if none by L + box.settle)."""
+    return nominal_bracket(LAG, MOVE, box, know, h=H, tail=3.0, check=1, resolution=H)[1]
 
 
 def full_input_time(y_from: float = 0.0) -> float:

@@ -152,12 +152,6 @@ def nominal_bracket(lags: Lags, move: Move, box: Box, know: Knowledge, h: float 
     return lo, hi
 
 
-def nominal_floor(lags: Lags, move: Move, box: Box, know: Knowledge, h: float = 0.01, tail: float = 10.0,
-                  check: int = 2, resolution: float = 0.02) -> float:
-    """The earliest settling found feasible (the upper end of nominal_bracket); inf if none by L + box.settle."""
-    return nominal_bracket(lags, move, box, know, h, tail, check, resolution)[1]
-
-
 def cramer_rao_knowledge(lags: Lags, move: Move, times: list[float], sds: float, noise_sd: float, h: float,
                          seen: float) -> Knowledge:
     """Knowledge no better than `sds` Cramer-Rao standard deviations: over [t_i, t_i+1) the error of t_i+1 (the
