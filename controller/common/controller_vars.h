@@ -176,7 +176,10 @@
        "not its own window alone") \
     IP(refit_count, 1, 1, 10, "With refit_sums: how many fits follow the first, one every gain_refit s, each on the " \
        "sums since the response arrived (the governor of traj_robust serves until the second; later fits only " \
-       "correct the gain)")
+       "correct the gain)") \
+    P(gain_sd_z, 0.0, 0.0, 10.0, "1", "With gain_estimation: each fit sets k_hat to the fitted gain plus this many " \
+      "of its standard deviations (the delay fitted with it, the residual's noise), so the path is planned for a " \
+      "gain the plant is unlikely to exceed and a later fit revises it downward rather than up (0: the fit itself)")
 
 /* everything the two sliding-mode controllers share */
 #define SMC_CONTROLLER_VARIABLES(P, IP, BP, IN, OUT, ST, DER) \

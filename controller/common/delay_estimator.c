@@ -57,6 +57,9 @@ fmi2Status estimator_check(FmuInstance *c)
     if (V(refit_sums) != 0.0 && V(delay_model) == 1.0)
         return fmu_error(c, "refit_sums keeps its sums on fixed candidate delays; with delay_model = 1 the plug-flow "
                          "delay moves with the flow between the fits (use delay_model = 0)");
+    if (V(gain_sd_z) > 0.0 && V(gain_estimation) == 0.0)
+        return fmu_error(c, "gain_sd_z = %g needs gain_estimation = true (it plans for the fitted gain's upper "
+                         "bound)", V(gain_sd_z));
     if (V(refit_sums) != 0.0 && V(gain_refit) <= 0.0)
         return fmu_error(c, "refit_sums needs gain_refit > 0 (it carries the first fit's sums into the second)");
     if (V(smooth_rescale) != 0.0 && V(gain_estimation) == 0.0)
@@ -117,6 +120,7 @@ static void responded(DelayEstimator *e, double t, bool learn)
     e->t_detect = e->t_quiet = t;
     e->s_yy = 0.0;
     e->grid_shift = 0.0;
+    e->n_fit = 0.0;
     for (int i = 0; i < EST_CANDIDATES; i++) e->s_ym[i] = e->s_mm[i] = 0.0;
     if (!learn) e->fits = 0.0;
 }
@@ -132,6 +136,27 @@ static void refit_from_sums(DelayEstimator *e, double t, double rho, double L_be
         e->s_ym[i] *= rho;
         e->s_mm[i] *= rho * rho;
     }
+}
+
+/* gain_sd_z: the standard deviation of the fitted gain factor rho = s_ym / s_mm (relative to the model's) when
+ * the delay is fitted with it. The fit minimises R(rho, L) = sum (hp y - rho hp xm1(t - L))^2; its Gauss-Newton
+ * information is [[s_mm, c], [c, h]] with c = rho sum m dm/dL = rho / 2 ds_mm/dL and h = rho^2 sum (dm/dL)^2. The
+ * residual with rho fitted, R*(L), has the curvature R*'' / 2 = h - c^2 / s_mm (the parabola through the best
+ * candidate delay and its neighbours), so h follows, and the gain's variance with the delay unknown is
+ * sigma^2 / (s_mm - c^2 / h), sigma^2 = R / (n - 2) the residual's (Cramer-Rao for white noise). At the edge of
+ * the candidates the delay's share is not known and the variance with the delay known is taken. */
+static double gain_sd(const DelayEstimator *e, const double *res, int best)
+{
+    if (!(e->n_fit > 2.0 && res[best] > 0.0 && e->s_mm[best] > 0.0)) return 0.0;
+    const double rho = e->s_ym[best] / e->s_mm[best];
+    double info = e->s_mm[best];
+    if (best > 0 && best < EST_CANDIDATES - 1) {
+        const double den = res[best - 1] - 2.0 * res[best] + res[best + 1];
+        const double c = 0.5 * rho * (e->s_mm[best + 1] - e->s_mm[best - 1]) / (2.0 * EST_DL);
+        const double h = 0.5 * den / (EST_DL * EST_DL) + c * c / e->s_mm[best];
+        if (den > 0.0 && h > 0.0) info = fmax(e->s_mm[best] - c * c / h, 1e-3 * e->s_mm[best]);
+    }
+    return sqrt(res[best] / (e->n_fit - 2.0) / info);
 }
 
 static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
@@ -191,6 +216,7 @@ static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
         break;
     }
     case EST_LEARNING: {        /* hp y(t) ~ rho hp xm1(t - L): least squares in rho for each candidate L (a gain */
+        e->n_fit += 1.0;
         e->s_yy += r * r;     /* error also shifts the level crossing); both high-passed, so no rest level enters */
         for (int i = 0; i < EST_CANDIDATES; i++) {
             const double past = t - e->L_hat - e->grid_shift - (i - EST_HALF) * EST_DL;
@@ -222,7 +248,9 @@ static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
                     responded(e, t, false);
                     break;
                 }
-                const double k = clamp(e->k_hat * e->s_ym[best] / e->s_mm[best], 0.5, 2.0);
+                const double k_fit = e->k_hat * e->s_ym[best] / e->s_mm[best];
+                const double k = clamp(V(gain_sd_z) > 0.0 ? k_fit + V(gain_sd_z) * e->k_hat * gain_sd(e, res, best)
+                                                          : k_fit, 0.5, 2.0);
                 rho = k / e->k_hat;
                 tr->rescale(c, rho, e->m_rest);    /* the model's response so far, as the plant's gain makes it */
                 e->lp_m = e->m_rest + rho * (e->lp_m - e->m_rest);
@@ -265,6 +293,7 @@ bool estimator_valid(const DelayEstimator *e, double t_state)
            fabs(e->sign) == 1.0 && e->L_hat >= 0.0 && e->L_hat <= 1e3 && e->V_hat >= 0.0 &&
            e->k_hat >= 0.5 && e->k_hat <= 2.0 && e->fits >= 0.0 && e->fits <= 10.0 && e->fits == floor(e->fits) &&
            (e->k_start == 0.0 || (e->k_start >= 0.5 && e->k_start <= 2.0)) && fabs(e->grid_shift) <= 1e3 &&
+           e->n_fit >= 0.0 && e->n_fit == floor(e->n_fit) &&
            (e->sampled == 0.0 || e->t_last <= t_state + 1e-9 * (1.0 + fabs(t_state)));
 }
 

@@ -35,6 +35,7 @@ typedef struct {
     double k_start;       /* k_hat when the move was timed (the units of d_rest) */
     double grid_shift;    /* refit_sums: the candidate delays are L_hat + grid_shift + (i - EST_HALF) EST_DL, so
                            * that after the first fit moved L_hat the sums go on over the same delays (else 0) */
+    double n_fit;         /* samples in the sums since the response arrived */
 } DelayEstimator;
 
 /* what the estimator needs of the predictor: delay_model 1 (plug flow): the model's pumped volume now, its
