@@ -4,9 +4,11 @@ The deviation is checked against the spread of the fit's errors over noise seeds
 same quantity), the planning against the nominal overshoot it is for, and the option's refusal. Off by default."""
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 
-from fmuutil import closed_loop, expect_refused_at_initialization
+from fmuutil import ROOT, closed_loop, expect_refused_at_initialization
 from test_robust_path import ESTIMATING, KB, SUMS, H
 
 NOISE = {"noise_sd": 0.01, "noise_period": H, "disturbance": 1}   # the scenario's meter and disturbance
@@ -53,3 +55,29 @@ def test_gain_sd_z_without_gain_estimation_is_refused_at_initialization():
     params = {**ESTIMATING, "gain_estimation": False, "gain_sd_z": 1.0}
     expect_refused_at_initialization("HgoSmcDsc", params, "gain_sd_z", "gain_estimation")
 
+
+
+def _transport_step(plug_flow: bool) -> float:
+    """The transport scenario's first step, 10 -> 5 L/min at 5 s, noise-free and without the disturbance, with the
+    adaptive variant's parameters and gain_estimation: the k_hat of the step's one gain fit (plant factor 1). With
+    plug_flow = False the plant has the fixed 2.65 s delay of the rest flow and the controller delay_model 0."""
+    raw = tomllib.loads((ROOT / "scenarios" / "transport_delay.toml").read_text())
+    variant = next(v for v in raw["variants"] if v["name"] == "HgoSmcDsc_adaptive")
+    plant = {**raw["fmus"]["plant"]["parameters"], "noise_sd": 0.0, "disturbance": 0}
+    ctrl = {**variant["fmus"]["controller"]["parameters"], "gain_estimation": True}
+    if not plug_flow:
+        plant = {**{k: v for k, v in plant.items() if k != "pipe_volume"}, "dead_time": 2.65}
+        ctrl = {**ctrl, "delay_model": 0}
+    r = closed_loop("HgoSmcDsc", 12.0, H, yd=lambda t: 10.0 if t < 5.0 else 5.0, plant_params=plant,
+                    ctrl_params=ctrl, record=("k_hat",))
+    assert np.count_nonzero(np.diff(r["k_hat"])) == 1
+    return float(r["k_hat"][-1])
+
+
+def test_a_plug_flow_delay_stretches_the_response_and_the_gain_fit_reads_it_as_a_low_gain():
+    """A known limit (docs/robust-control.md, "Where the estimate goes wrong"): while the pump slows the delay
+    grows (dL/dt = 1 - q(t) / q(t - L), about 0.5), the arriving response is stretched in time and its
+    high-pass is smaller than the model's, so the fit of a plant of factor 1 is low (measured 0.777); the same
+    step through a fixed delay is fitted within 0.5 % of 1."""
+    assert abs(_transport_step(plug_flow=False) - 1.0) < 0.005
+    assert 0.5 < _transport_step(plug_flow=True) < 0.9
