@@ -1,7 +1,8 @@
 """gain_sd_z (issue 31, controller/common/delay_estimator.c, gain_sd): each gain fit reports its own standard
 deviation (the delay fitted with it, the residual's noise), and the path is planned for the fit plus z of them.
 The deviation is checked against the spread of the fit's errors over noise seeds (an independent measure of the
-same quantity), the planning against the nominal overshoot it is for, and the option's refusal. Off by default."""
+same quantity), the planning against the nominal overshoot it is for, and the option's refusal. Off by default. Also the known
+limit of the gain fit behind a plug-flow delay (docs/robust-control.md, "Where the estimate goes wrong")."""
 from __future__ import annotations
 
 import tomllib
@@ -12,7 +13,8 @@ from fmuutil import ROOT, closed_loop, expect_refused_at_initialization
 from test_robust_path import ESTIMATING, KB, SUMS, H
 
 NOISE = {"noise_sd": 0.01, "noise_period": H, "disturbance": 1}   # the scenario's meter and disturbance
-# command 14 of docs/robust-control.md: command 13 with fits every 0.2 s and the response seen at 0.07 L/min
+# command 14 of docs/robust-control.md without its traj_margin: command 13 with fits every 0.2 s and the response
+# seen at 0.07 L/min
 CARRIED = {**SUMS, "gain_refit": 0.2, "refit_count": 5, "delay_threshold": 0.07, "gain_sd_z": 1.25}
 
 
@@ -25,8 +27,8 @@ def _nominal(ctrl: dict, seed: int, stop: float) -> dict:
 def test_the_fits_standard_deviation_is_the_spread_of_its_errors_under_noise():
     """First fit only (gain_window 0.5 s after the response, nominal plant, seeds 1-12): with z = 1 the fit moves
     up by one standard deviation, so k_hat(z = 1) - k_hat(z = 0) is the deviation the FMU computed; its mean is
-    the rms of the fit's errors k_hat(z = 0) - 1 within a factor 1.6 (measured 2.48 % against 2.04 %). A
-    deviation with the delay taken as known would be far smaller than the spread, one from the wrong sums larger."""
+    the rms of the fit's errors k_hat(z = 0) - 1 within a factor 1.6 (measured 2.48 % against 2.04 %). The
+    deviation with the delay taken as known is far smaller than the spread (ratio 0.31 in a build that used it)."""
     errors, sds = [], []
     for seed in range(1, 13):
         k0 = _nominal(ESTIMATING, seed, 4.6)["k_hat"]
@@ -54,7 +56,6 @@ def test_planning_for_the_fits_upper_bound_keeps_the_nominal_overshoot_within_ha
 def test_gain_sd_z_without_gain_estimation_is_refused_at_initialization():
     params = {**ESTIMATING, "gain_estimation": False, "gain_sd_z": 1.0}
     expect_refused_at_initialization("HgoSmcDsc", params, "gain_sd_z", "gain_estimation")
-
 
 
 def _transport_step(plug_flow: bool) -> float:
