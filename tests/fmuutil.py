@@ -1,6 +1,7 @@
 """Test helpers: our FMUs through the harness loader, and minimal fmpy stepping loops."""
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,13 @@ from harness.slaves import Slave, Unpacked
 from harness.slaves.values import Fmi2Access, instantiate2
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def scenario_variant(scenario: str, name: str) -> tuple[dict, dict]:
+    """(plant parameters, controller parameters) of a shipped scenario's variant (scenarios/<scenario>)."""
+    doc = tomllib.loads((ROOT / "scenarios" / scenario).read_text())
+    variant = next(v for v in doc["variants"] if v["name"] == name)
+    return dict(doc["fmus"]["plant"].get("parameters", {})), dict(variant["fmus"]["controller"]["parameters"])
 FMU_DIR = ROOT / "build" / "fmus"
 FMU3_DIR = FMU_DIR / "fmi3"          # the FMI 3.0 FMUs of the same models (make fmus)
 _unpacked: dict[str, Unpacked] = {}

@@ -4,12 +4,11 @@ estimate is the loop with the exact delay, FMU states carry it, and bad options 
 from __future__ import annotations
 
 import math
-import tomllib
 
 import numpy as np
 import pytest
 
-from fmuutil import ROOT, Fmu, closed_loop, expect_refused_at_initialization, initialized_controller
+from fmuutil import ROOT, Fmu, closed_loop, expect_refused_at_initialization, initialized_controller, scenario_variant
 from test_robust_control import PREDICTED, _metrics
 
 NOMINAL_DELAY = 2.65                                  # eq. 14, all the controller is told
@@ -156,14 +155,8 @@ def test_bad_estimation_options_are_refused_at_initialization(params, words):
 
 # ---- the shipped variant against the targets ------------------------------------------------
 
-def _variant_params() -> dict:
-    raw = tomllib.loads((ROOT / "scenarios" / "dead_time_10ms.toml").read_text())
-    item = next(v for v in raw["variants"] if v["name"] == "HgoSmcDsc_adaptive")
-    return item["fmus"]["controller"]["parameters"]
-
-
 def test_the_shipped_variant_is_told_only_the_nominal_delay():
-    p = _variant_params()
+    p = scenario_variant("dead_time_10ms.toml", "HgoSmcDsc_adaptive")[1]
     assert p["delay_estimation"] is True and p["dead_time"] == NOMINAL_DELAY
     assert p["L_min"] <= 0.7 * NOMINAL_DELAY and p["L_max"] >= 1.3 * NOMINAL_DELAY
 

@@ -5,12 +5,10 @@ same quantity), the planning against the nominal overshoot it is for, and the op
 limit of the gain fit behind a plug-flow delay (docs/robust-control.md, "Where the estimate goes wrong")."""
 from __future__ import annotations
 
-import tomllib
-
 import numpy as np
 
-from fmuutil import ROOT, closed_loop, expect_refused_at_initialization
-from test_robust_path import ESTIMATING, KB, SUMS, H
+from fmuutil import closed_loop, expect_refused_at_initialization, scenario_variant
+from test_robust_path import ESTIMATING, SUMS, H, _run
 
 NOISE = {"noise_sd": 0.01, "noise_period": H, "disturbance": 1}   # the scenario's meter and disturbance
 # command 14 of docs/robust-control.md without its traj_margin: command 13 with fits every 0.2 s and the response
@@ -19,9 +17,7 @@ CARRIED = {**SUMS, "gain_refit": 0.2, "refit_count": 5, "delay_threshold": 0.07,
 
 
 def _nominal(ctrl: dict, seed: int, stop: float) -> dict:
-    return closed_loop("HgoSmcDsc", stop, H, plant_params={"dead_time": 2.65, "K_b": KB, "noise_seed": seed,
-                                                           **NOISE},
-                       ctrl_params=ctrl, record=("k_hat",))
+    return _run(2.65, 1.0, ctrl, stop=stop, record=("k_hat",), plant={"noise_seed": seed, **NOISE})
 
 
 def test_the_fits_standard_deviation_is_the_spread_of_its_errors_under_noise():
@@ -62,10 +58,9 @@ def _transport_step(plug_flow: bool) -> float:
     """The transport scenario's first step, 10 -> 5 L/min at 5 s, noise-free and without the disturbance, with the
     adaptive variant's parameters and gain_estimation: the k_hat of the step's one gain fit (plant factor 1). With
     plug_flow = False the plant has the fixed 2.65 s delay of the rest flow and the controller delay_model 0."""
-    raw = tomllib.loads((ROOT / "scenarios" / "transport_delay.toml").read_text())
-    variant = next(v for v in raw["variants"] if v["name"] == "HgoSmcDsc_adaptive")
-    plant = {**raw["fmus"]["plant"]["parameters"], "noise_sd": 0.0, "disturbance": 0}
-    ctrl = {**variant["fmus"]["controller"]["parameters"], "gain_estimation": True}
+    plant, ctrl = scenario_variant("transport_delay.toml", "HgoSmcDsc_adaptive")
+    plant = {**plant, "noise_sd": 0.0, "disturbance": 0}
+    ctrl = {**ctrl, "gain_estimation": True}
     if not plug_flow:
         plant = {**{k: v for k, v in plant.items() if k != "pipe_volume"}, "dead_time": 2.65}
         ctrl = {**ctrl, "delay_model": 0}

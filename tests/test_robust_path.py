@@ -5,31 +5,27 @@ the input burst of a rescaled path, FMU states carry a hold, the options are off
 refused. Noise-free runs on the delay x gain box of dead_time_10ms."""
 from __future__ import annotations
 
-import tomllib
 
 import numpy as np
 import pytest
 import scipy.integrate
 
-from fmuutil import ROOT, Fmu, closed_loop, expect_refused_at_initialization, initialized_controller
+from fmuutil import Fmu, closed_loop, expect_refused_at_initialization, initialized_controller, scenario_variant
 
 H = 1e-2
 KB = 0.011733041929739355                 # GlueDosingPlant's K_b (factor 1)
 A0, A1, A2, G = 0.284, 1.587, 2.358, 0.02899  # the controller's model (eq. 15/16)
 
 
-def _adaptive() -> dict:
-    raw = tomllib.loads((ROOT / "scenarios" / "dead_time_10ms.toml").read_text())
-    return next(v for v in raw["variants"] if v["name"] == "HgoSmcDsc_adaptive")["fmus"]["controller"]["parameters"]
-
-
-ESTIMATING = {**_adaptive(), "gain_estimation": True}
+ESTIMATING = {**scenario_variant("dead_time_10ms.toml", "HgoSmcDsc_adaptive")[1], "gain_estimation": True}
 BOX = {**ESTIMATING, "traj_robust": True, "gain_refit": 1.0, "smooth_rescale": True, "gain_max_fit": 1.05}
 
 
-def _run(delay: float, kb: float, ctrl: dict, stop: float = 12.0, record=("u_ref", "ref1", "ref2", "ref3", "k_hat")):
-    return closed_loop("HgoSmcDsc", stop, H, plant_params={"dead_time": delay, "K_b": kb * KB}, ctrl_params=ctrl,
-                       record=record)
+def _run(delay: float, kb: float, ctrl: dict, stop: float = 12.0, record=("u_ref", "ref1", "ref2", "ref3", "k_hat"),
+         plant: dict | None = None):
+    """The closed loop at dead time `delay` and K_b x `kb` (more plant parameters in `plant`: noise, disturbance)."""
+    return closed_loop("HgoSmcDsc", stop, H, plant_params={"dead_time": delay, "K_b": kb * KB, **(plant or {})},
+                       ctrl_params=ctrl, record=record)
 
 
 def stopping_peak(state: np.ndarray, k: float, u_brake: float) -> float:
@@ -176,9 +172,8 @@ def test_refit_sums_firms_the_estimate_up_under_noise():
     def rms(ctrl: dict) -> float:
         errors = []
         for seed in range(1, 9):
-            r = closed_loop("HgoSmcDsc", 6.0, H, plant_params={"dead_time": 2.65, "K_b": KB, "noise_sd": 0.01,
-                                                               "noise_period": H, "noise_seed": seed},
-                            ctrl_params=ctrl, record=("k_hat",))
+            r = _run(2.65, 1.0, ctrl, stop=6.0, record=("k_hat",),
+                     plant={"noise_sd": 0.01, "noise_period": H, "noise_seed": seed})
             errors.append(r["k_hat"][-1] - 1.0)
         return float(np.sqrt(np.mean(np.square(errors))))
     assert rms(SUMS) < 0.7 * rms({**SUMS, "refit_sums": False})

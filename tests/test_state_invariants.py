@@ -11,11 +11,9 @@ that error: the FMU's time went backward, the pipe's last integration point lay 
 and the FMU refused its own state."""
 from __future__ import annotations
 
-import tomllib
-
 import pytest
 
-from fmuutil import ROOT, Fmu
+from fmuutil import Fmu, scenario_variant
 
 H = 0.01
 PLANT_OUT = ("y", "y_meas", "transport_delay", "x1")
@@ -23,15 +21,8 @@ CTRL_OUT = ("u", "L_hat", "V_hat", "k_hat", "traj_arrival", "xhat1")
 L_HAT, V_HAT, K_HAT, ARRIVAL = (len(PLANT_OUT) + CTRL_OUT.index(k) for k in ("L_hat", "V_hat", "k_hat", "traj_arrival"))
 
 
-def _variant(scenario: str, name: str) -> tuple[dict, dict]:
-    """(plant parameters, controller parameters) of a shipped scenario's variant."""
-    doc = tomllib.loads((ROOT / "scenarios" / scenario).read_text())
-    variant = next(v for v in doc["variants"] if v["name"] == name)
-    return dict(doc["fmus"]["plant"].get("parameters", {})), dict(variant["fmus"]["controller"]["parameters"])
-
-
-DEAD_TIME_PLANT, ADAPTIVE = _variant("dead_time_10ms.toml", "HgoSmcDsc_adaptive")
-PIPE_PLANT, TRANSPORT = _variant("transport_delay.toml", "HgoSmcDsc_adaptive")
+DEAD_TIME_PLANT, ADAPTIVE = scenario_variant("dead_time_10ms.toml", "HgoSmcDsc_adaptive")
+PIPE_PLANT, TRANSPORT = scenario_variant("transport_delay.toml", "HgoSmcDsc_adaptive")
 DEAD_TIME_PLANT["dead_time"] = 3.2                   # the controller is told 2.65 s and learns 3.2 s
 
 

@@ -138,6 +138,13 @@ static void refit_from_sums(DelayEstimator *e, double t, double rho, double L_be
     }
 }
 
+/* second difference of the residual over the candidate delays at best (the parabola's curvature; 0 at an edge) */
+static double residual_curvature(const double *res, int best)
+{
+    if (best <= 0 || best >= EST_CANDIDATES - 1) return 0.0;
+    return res[best - 1] - 2.0 * res[best] + res[best + 1];
+}
+
 /* gain_sd_z: the standard deviation of the fitted gain factor rho = s_ym / s_mm (relative to the model's) when
  * the delay is fitted with it. The fit minimises R(rho, L) = sum (hp y - rho hp xm1(t - L))^2; its Gauss-Newton
  * information is [[s_mm, c], [c, h]] with c = rho sum m dm/dL = rho / 2 ds_mm/dL and h = rho^2 sum (dm/dL)^2. The
@@ -150,11 +157,11 @@ static double gain_sd(const DelayEstimator *e, const double *res, int best)
     if (!(e->n_fit > 2.0 && res[best] > 0.0 && e->s_mm[best] > 0.0)) return 0.0;
     const double rho = e->s_ym[best] / e->s_mm[best];
     double info = e->s_mm[best];
-    if (best > 0 && best < EST_CANDIDATES - 1) {
-        const double den = res[best - 1] - 2.0 * res[best] + res[best + 1];
+    const double den = residual_curvature(res, best);
+    if (den > 0.0) {
         const double c = 0.5 * rho * (e->s_mm[best + 1] - e->s_mm[best - 1]) / (2.0 * EST_DL);
         const double h = 0.5 * den / (EST_DL * EST_DL) + c * c / e->s_mm[best];
-        if (den > 0.0 && h > 0.0) info = fmax(e->s_mm[best] - c * c / h, 1e-3 * e->s_mm[best]);
+        if (h > 0.0) info = fmax(e->s_mm[best] - c * c / h, 1e-3 * e->s_mm[best]);
     }
     return sqrt(res[best] / (e->n_fit - 2.0) / info);
 }
@@ -237,10 +244,8 @@ static void sample_once(FmuInstance *c, DelayEstimator *e, const Transport *tr)
             }
             if (best >= 0) {
                 double shift = best - EST_HALF;               /* parabola through the best and its neighbours */
-                if (best > 0 && best < EST_CANDIDATES - 1) {
-                    const double den = res[best - 1] - 2.0 * res[best] + res[best + 1];
-                    if (den > 0.0) shift += clamp(0.5 * (res[best - 1] - res[best + 1]) / den, -0.5, 0.5);
-                }
+                const double den = residual_curvature(res, best);
+                if (den > 0.0) shift += clamp(0.5 * (res[best - 1] - res[best + 1]) / den, -0.5, 0.5);
                 const double L = clamp(e->L_hat + e->grid_shift + shift * EST_DL, V(L_min), V(L_max));
                 if (tr->volume) e->V_hat = fmax(e->V_hat + tr->q_now * (L - e->L_hat) / 60.0, 0.0);
                 e->L_hat = L;
